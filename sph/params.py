@@ -1,0 +1,211 @@
+"""Every run parameter, defined once.
+
+This table drives validation, ``python -m sph params``, the JSON schema the
+pipeline validates its config against and the netCDF attributes of each case.
+A value of ``None`` as default means "derived" (the meaning says from what).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import dataclass
+from typing import Any
+
+KERNELS = ("gaussian", "quadratic", "cubic", "quintic", "wendland")
+SCENES = ("poiseuille",)
+LAYOUTS = ("lattice", "box_symmetric", "box_nonsymmetric", "random")
+
+
+class ParameterError(ValueError):
+    """Invalid input: names the parameter, the value given and what is allowed."""
+
+    def __init__(self, name: str, value: Any, allowed: str):
+        self.name, self.value, self.allowed = name, value, allowed
+        super().__init__(f"parameter '{name}': got {value!r}; allowed: {allowed}")
+
+
+@dataclass(frozen=True)
+class Parameter:
+    name: str
+    default: Any
+    unit: str
+    kind: type  # float, int, str or bool
+    meaning: str
+    minimum: float | None = None  # inclusive
+    maximum: float | None = None  # inclusive
+    exclusive_minimum: bool = False
+    choices: tuple[str, ...] | None = None
+    nullable: bool = False  # None is a legal value (derived)
+    physics: bool = True  # enters the parameter hash (threads does not change results)
+
+    def allowed(self) -> str:
+        if self.choices:
+            text = "one of " + ", ".join(self.choices)
+        elif self.kind is bool:
+            text = "true or false"
+        else:
+            kind = "an integer" if self.kind is int else "a number"
+            lo = "" if self.minimum is None else (
+                f"> {self.minimum:g}" if self.exclusive_minimum else f">= {self.minimum:g}")
+            hi = "" if self.maximum is None else f"<= {self.maximum:g}"
+            text = " ".join(t for t in (kind, lo, "and" if lo and hi else "", hi) if t)
+        return text + (" (or null for the derived default)" if self.nullable else "")
+
+    def check(self, value: Any) -> Any:
+        if value is None:
+            if self.nullable:
+                return None
+            raise ParameterError(self.name, value, self.allowed())
+        if self.kind is bool:
+            if not isinstance(value, bool):
+                raise ParameterError(self.name, value, self.allowed())
+            return value
+        if self.kind is str:
+            if not isinstance(value, str) or (self.choices and value not in self.choices):
+                raise ParameterError(self.name, value, self.allowed())
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(self.name, value, self.allowed())
+        if self.kind is int:
+            if isinstance(value, float) and not value.is_integer():
+                raise ParameterError(self.name, value, self.allowed())
+            value = int(value)
+        else:
+            value = float(value)
+            if not math.isfinite(value):
+                raise ParameterError(self.name, value, self.allowed())
+        if self.minimum is not None:
+            if value < self.minimum or (self.exclusive_minimum and value == self.minimum):
+                raise ParameterError(self.name, value, self.allowed())
+        if self.maximum is not None and value > self.maximum:
+            raise ParameterError(self.name, value, self.allowed())
+        return value
+
+
+_P = Parameter
+PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
+    _P("scene", "poiseuille", "-", str, "case set-up", choices=SCENES),
+    _P("kernel", "quintic", "-", str, "smoothing kernel", choices=KERNELS),
+    _P("particles", 2500, "-", int, "fluid particles in the segment, as the thesis counts them "
+       "(isotropic spacing: particles across ~ sqrt(particles / length_ratio))", 4, 10_000_000),
+    _P("particles_across", None, "-", int, "fluid particles across the diameter; "
+       "overrides particles", 2, 10_000, nullable=True),
+    _P("diameter", 1e-3, "m", float, "channel width D (walls at y = +-D/2)", 0.0, 100.0,
+       exclusive_minimum=True),
+    _P("length_ratio", 3.0, "-", float, "periodic segment length / diameter (the thesis's Lr); "
+       "0 = the shortest segment the kernel support allows", 0.0, 1000.0),
+    _P("h_over_dx", None, "-", float, "smoothing length / particle spacing "
+       "(null = the kernel's default, see sph.kernels)", 0.5, 4.0, nullable=True),
+    _P("smoothing_length", None, "m", float, "smoothing length h; overrides h_over_dx "
+       "(the thesis fixed h = 1.73e-4 m)", 0.0, 100.0, exclusive_minimum=True, nullable=True),
+    _P("viscosity", 1e-6, "m2 s-1", float, "kinematic viscosity nu", 0.0, 1.0,
+       exclusive_minimum=True),
+    _P("density", 1000.0, "kg m-3", float, "rest density rho0", 0.0, 1e5, exclusive_minimum=True),
+    _P("v0", 1.25e-5, "m s-1", float, "steady centre-line velocity; sets the body force "
+       "F = 2 nu v0 / d^2 (thesis eq. 1.48)", 0.0, 1e3, exclusive_minimum=True),
+    _P("body_force", None, "m s-2", float, "body force along x (null = 2 nu v0 / d^2)",
+       -1e6, 1e6, nullable=True),
+    _P("eos", "tait", "-", str, "equation of state", choices=("tait", "linear")),
+    _P("gamma", 7.0, "-", float, "Tait exponent", 1.0, 20.0),
+    _P("sound_speed_factor", 10.0, "-", float, "artificial sound speed c0 / v0", 0.0, 1e6,
+       exclusive_minimum=True),
+    _P("density_method", "summation", "-", str, "density from kernel summation or the "
+       "continuity equation", choices=("summation", "continuity")),
+    _P("eta2", 1e-4, "-", float, "Morris viscosity regularisation eta^2 / h^2 "
+       "(Morris 1997 used 0.01; see README for its measured effect)", 0.0, 1.0,
+       exclusive_minimum=True),
+    _P("wall_velocity", "morris", "-", str, "wall-particle velocity for the viscous term: "
+       "per-pair linear extrapolation (Morris 1997) or Shepard mirror (Adami 2012)",
+       choices=("morris", "adami")),
+    _P("wall_layers", None, "-", int, "wall particle layers (null = enough for the kernel "
+       "support)", 1, 50, nullable=True),
+    _P("walls", True, "-", bool, "no-slip walls at y = +-D/2; false = periodic in y too"),
+    _P("artificial_viscosity", 0.0, "-", float, "Monaghan artificial viscosity alpha "
+       "(thesis eq. 1.45; 0 = off)", 0.0, 10.0),
+    _P("t_end", 0.6, "s", float, "simulated time", 0.0, 1e4, exclusive_minimum=True),
+    _P("output_interval", 0.01, "s", float, "time between measurements", 0.0, 1e4,
+       exclusive_minimum=True),
+    _P("dt_factor", 1.0, "-", float, "time step / stable estimate "
+       "min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu)", 0.0, 100.0, exclusive_minimum=True),
+    _P("layout", "lattice", "-", str, "initial particle layout (lattice = isotropic; the "
+       "others are the thesis's)", choices=LAYOUTS),
+    _P("seed", 0, "-", int, "seed for the random layout", 0, 2**32 - 1),
+    _P("profile_bins", None, "-", int, "bins of the velocity profile across y "
+       "(null = particles across)", 2, 10_000, nullable=True),
+    _P("density_tolerance", 0.1, "-", float, "diverged when max |rho/rho0 - 1| exceeds this",
+       0.0, 10.0, exclusive_minimum=True),
+    _P("speed_bound", 10.0, "-", float, "diverged when a particle speed exceeds this x v0",
+       1.0, 1e9),
+    _P("neighbour_skin", 0.5, "-", float, "Verlet-list skin / particle spacing", 0.0, 5.0),
+    _P("threads", 1, "-", int, "threads for the particle loops", 1, 256, physics=False),
+]}
+
+
+def defaults() -> dict[str, Any]:
+    return {name: p.default for name, p in PARAMETERS.items()}
+
+
+def validate(params: dict[str, Any] | None) -> dict[str, Any]:
+    """Return a complete, checked copy of ``params`` (defaults filled in).
+
+    Raises ParameterError naming the parameter, the value and what is allowed.
+    """
+    params = dict(params or {})
+    unknown = sorted(set(params) - set(PARAMETERS))
+    if unknown:
+        raise ParameterError(unknown[0], params[unknown[0]],
+                             "a known parameter name (see `python -m sph params`)")
+    checked = {name: p.check(params.get(name, p.default)) for name, p in PARAMETERS.items()}
+    if checked["output_interval"] > checked["t_end"]:
+        raise ParameterError("output_interval", checked["output_interval"],
+                             f"a number <= t_end ({checked['t_end']:g} s)")
+    if checked["length_ratio"] == 0 and checked["particles_across"] is None:
+        raise ParameterError("length_ratio", 0.0, "> 0 when particles is given; the shortest "
+                             "segment (length_ratio 0) needs particles_across")
+    if checked["smoothing_length"] is not None and params.get("h_over_dx") is not None:
+        raise ParameterError("h_over_dx", params["h_over_dx"],
+                             "null when smoothing_length is given (set only one)")
+    if checked["particles_across"] is not None and "particles" in params:
+        raise ParameterError("particles", params["particles"],
+                             "absent when particles_across is given (set only one)")
+    return checked
+
+
+def parameter_hash(params: dict[str, Any]) -> str:
+    """Short stable hash of the physics parameters (not of threads)."""
+    physics = {k: v for k, v in params.items() if PARAMETERS[k].physics}
+    text = json.dumps(physics, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def json_schema() -> dict[str, Any]:
+    """JSON schema (draft 7) of one case's parameters, generated from the table."""
+    props = {}
+    for p in PARAMETERS.values():
+        kind = {float: "number", int: "integer", str: "string", bool: "boolean"}[p.kind]
+        prop: dict[str, Any] = {"description": f"{p.meaning} [{p.unit}]",
+                                "type": [kind, "null"] if p.nullable else kind}
+        if p.choices:
+            prop["enum"] = list(p.choices) + ([None] if p.nullable else [])
+        if p.minimum is not None:
+            prop["exclusiveMinimum" if p.exclusive_minimum else "minimum"] = p.minimum
+        if p.maximum is not None:
+            prop["maximum"] = p.maximum
+        if p.default is not None:
+            prop["default"] = p.default
+        props[p.name] = prop
+    return {"$schema": "http://json-schema.org/draft-07/schema#", "type": "object",
+            "properties": props, "additionalProperties": False}
+
+
+def describe() -> str:
+    """Human-readable table for ``python -m sph params``."""
+    rows = [("name", "default", "unit", "allowed", "meaning")]
+    for p in PARAMETERS.values():
+        default = "derived" if p.default is None else str(p.default).lower() \
+            if isinstance(p.default, bool) else str(p.default)
+        rows.append((p.name, default, p.unit, p.allowed(), p.meaning))
+    widths = [max(len(r[i]) for r in rows) for i in range(3)]
+    return "\n".join(f"{r[0]:<{widths[0]}}  {r[1]:<{widths[1]}}  {r[2]:<{widths[2]}}  "
+                     f"{r[4]}  [{r[3]}]" for r in rows)
