@@ -1,0 +1,142 @@
+"""Cluster resource requests (memory, wall time) for one case, from its size.
+
+The Snakemake ``simulate`` rule asks for these per case, so that a batch
+scheduler (Slurm through ``snakemake --executor slurm``) gets a request that
+fits the case instead of one blanket value::
+
+    from sph.resources import estimate_resources
+    rule simulate:
+        resources:
+            mem_mb=lambda wc, attempt: estimate_resources(case(wc), attempt)["mem_mb"],
+            runtime=lambda wc, attempt: estimate_resources(case(wc), attempt)["runtime"],
+
+Model (all numbers are module constants below, so they are easy to recalibrate):
+
+* size: ``sph.plan(params)`` gives fluid_particles, wall_particles, steps and
+  estimated_pair_interactions (per step).  If ``sph.plan`` is not available,
+  the same quantities are estimated from the parameters directly:
+  particles_across ~ sqrt(particles / length_ratio), dx = diameter / particles_across,
+  h = h_over_dx * dx (h_over_dx defaults to 1.2) or the given smoothing_length,
+  dt = dt_factor * min(0.25 h / (c0 + v0), 0.25 sqrt(h / F), 0.125 h^2 / nu)
+  with c0 = sound_speed_factor * v0 and F = 2 nu v0 / (D/2)^2,
+  steps = ceil(t_end / dt), wall particles = 2 layers x particles_along with
+  layers = ceil(3 h / dx), pair interactions per step = 40 x fluid particles.
+* run time: pair_interactions_per_step x steps / (PAIRS_PER_SECOND x effective
+  threads), where effective threads = 1 + 0.7 (threads - 1); plus a fixed start-up
+  (imports, numba compilation, output) of STARTUP_SECONDS; times RUNTIME_SAFETY;
+  in whole minutes, at least MIN_RUNTIME_MIN.
+* memory: BASE_MB + BYTES_PER_PARTICLE x (fluid + wall particles), times
+  MEM_SAFETY, at least MIN_MEM_MB.
+* retries: both values are multiplied by ``attempt`` (Snakemake passes 1, 2, ...
+  when ``--retries`` resubmits a job that hit its memory or time limit).
+
+PAIRS_PER_SECOND can be set per machine with the environment variable
+``SPH_PAIRS_PER_SECOND`` (measure it with ``python -m sph bench``).
+"""
+from __future__ import annotations
+
+import math
+import os
+from typing import Any
+
+from sph.params import validate
+
+PAIRS_PER_SECOND = 2e7  # pair interactions per second per thread (a conservative core)
+PAIRS_PER_PARTICLE = 40  # neighbours per fluid particle, when plan() gives no estimate
+STARTUP_SECONDS = 60.0  # interpreter, numba JIT, writing the netCDF file
+RUNTIME_SAFETY = 2.0  # a job past its limit is killed, so ask generously
+BASE_MB = 300.0  # python + numpy + numba + xarray
+BYTES_PER_PARTICLE = 2000.0  # state, neighbour lists, snapshots, per particle
+MEM_SAFETY = 1.5
+MIN_MEM_MB = 1000
+MIN_RUNTIME_MIN = 5
+DEFAULT_H_OVER_DX = 1.2
+PARALLEL_EFFICIENCY = 0.7  # each extra thread adds this fraction of one
+
+
+def _size_from_params(p: dict[str, Any]) -> dict[str, float]:
+    """Size of a case from validated parameters alone (the fallback model)."""
+    if p["particles_across"] is not None:
+        across = float(p["particles_across"])
+        if p["length_ratio"] > 0:
+            along = max(1.0, round(across * p["length_ratio"]))
+        else:  # shortest segment the kernel allows: a few support radii
+            along = max(1.0, math.ceil(2 * 3 * (p["h_over_dx"] or DEFAULT_H_OVER_DX)))
+        fluid = across * along
+    else:
+        fluid = float(p["particles"])
+        across = max(1.0, math.sqrt(fluid / p["length_ratio"]))
+        along = max(1.0, fluid / across)
+    dx = p["diameter"] / across
+    h = p["smoothing_length"] or (p["h_over_dx"] or DEFAULT_H_OVER_DX) * dx
+    nu, v0 = p["viscosity"], p["v0"]
+    c0 = p["sound_speed_factor"] * v0
+    force = p["body_force"]
+    if force is None:
+        force = 2 * nu * v0 / (p["diameter"] / 2) ** 2
+    limits = [0.25 * h / (c0 + v0), 0.125 * h * h / nu]
+    if force:
+        limits.append(0.25 * math.sqrt(h / abs(force)))
+    dt = p["dt_factor"] * min(limits)
+    steps = math.ceil(p["t_end"] / dt)
+    layers = p["wall_layers"] or math.ceil(3 * h / dx)
+    wall = 2 * layers * along if p["walls"] else 0
+    return {"fluid_particles": fluid, "wall_particles": wall, "steps": steps,
+            "estimated_pair_interactions": PAIRS_PER_PARTICLE * fluid}
+
+
+def case_size(params: dict[str, Any]) -> dict[str, Any]:
+    """fluid_particles, wall_particles, steps, estimated_pair_interactions (per step)
+    of one case, and ``source``: "plan" (sph.plan) or "formula" (module docstring)."""
+    fallback = _size_from_params(validate(params))
+    try:
+        from sph import plan  # the solver's own cheap planner, when it exists
+    except ImportError:
+        plan = None
+    if plan is None:
+        return {**fallback, "source": "formula"}
+    planned = plan(params)  # the raw params: validate() is not meant to be applied twice
+    size = {key: planned.get(key, value) for key, value in fallback.items()}
+    if not planned.get("estimated_pair_interactions"):
+        size["estimated_pair_interactions"] = PAIRS_PER_PARTICLE * size["fluid_particles"]
+    return {**size, "source": "plan"}
+
+
+def estimate_resources(params: dict[str, Any], attempt: int = 1, *,
+                       pairs_per_second: float | None = None) -> dict[str, int]:
+    """Slurm/Snakemake resources for one case: {"mem_mb": int, "runtime": int (minutes)}.
+
+    ``attempt`` (1, 2, ...) scales both, for Snakemake's ``--retries``.
+    Raises sph.params.ParameterError for invalid parameters.
+    """
+    details = explain_resources(params, attempt, pairs_per_second=pairs_per_second)
+    return {"mem_mb": details["mem_mb"], "runtime": details["runtime"]}
+
+
+def explain_resources(params: dict[str, Any], attempt: int = 1, *,
+                      pairs_per_second: float | None = None) -> dict[str, Any]:
+    """estimate_resources plus the quantities it was computed from."""
+    attempt = max(1, int(attempt))
+    threads = validate(params)["threads"]
+    size = case_size(params)
+    rate = pairs_per_second or float(os.environ.get("SPH_PAIRS_PER_SECOND", PAIRS_PER_SECOND))
+    if not rate > 0:
+        raise ValueError(f"pairs per second must be > 0, got {rate!r}")
+    threads = 1 + PARALLEL_EFFICIENCY * (threads - 1)
+    pairs = float(size["estimated_pair_interactions"]) * float(size["steps"])
+    seconds = pairs / (rate * threads) + STARTUP_SECONDS
+    runtime = max(MIN_RUNTIME_MIN, math.ceil(RUNTIME_SAFETY * seconds / 60.0)) * attempt
+    particles = float(size["fluid_particles"]) + float(size["wall_particles"])
+    mem_mb = max(MIN_MEM_MB, math.ceil(MEM_SAFETY * (BASE_MB + BYTES_PER_PARTICLE * particles
+                                                    / 1e6))) * attempt
+    return {**size, "pair_interactions": pairs, "estimated_seconds": seconds,
+            "pairs_per_second": rate, "mem_mb": int(mem_mb), "runtime": int(runtime)}
+
+
+if __name__ == "__main__":  # python -m sph.resources key=value ...
+    import sys
+
+    import yaml
+
+    given = dict(arg.split("=", 1) for arg in sys.argv[1:])
+    print(explain_resources({k: yaml.safe_load(v) for k, v in given.items()}))
