@@ -1,0 +1,22 @@
+# One job per case: results/{study}/cases/{case}.nc
+
+
+rule simulate_case:
+    input:
+        solver_sources=SOLVER_SOURCES,
+    output:
+        case="results/{study}/cases/{case}.nc",
+    params:
+        sph_parameters=case_params,
+    log:
+        "results/{study}/logs/simulate/{case}.log",
+    benchmark:
+        "results/{study}/benchmarks/simulate/{case}.tsv"
+    threads: study_threads
+    resources:
+        mem_mb=case_resource("mem_mb"),
+        runtime=case_resource("runtime"),
+    conda:
+        "../envs/sph.yaml"
+    script:
+        "../scripts/simulate_case.py"

@@ -1,0 +1,14 @@
+"""Tables of one study (Snakemake `script:` of aggregate_study); logic in sph.study."""
+import sys
+
+from sph.study import write_study
+
+smk = snakemake  # noqa: F821 - injected by Snakemake
+sys.stderr = open(smk.log[0], "w")
+write_study(
+    case_files=dict(zip(smk.params.case_names, smk.input.cases)),
+    grid_keys=smk.params.grid_keys,
+    study=smk.wildcards.study,
+    outputs=smk.output,
+    thesis_reference=smk.input.thesis_reference or None,
+)

@@ -1,0 +1,13 @@
+"""results/report/index.html (Snakemake `script:` of landing_page); logic in sph.report."""
+import sys
+
+from sph.report import write_landing_page
+
+smk = snakemake  # noqa: F821 - injected by Snakemake
+sys.stderr = open(smk.log[0], "w")
+write_landing_page(
+    out=smk.output[0],
+    config=smk.params.config,
+    studies=smk.params.studies,
+    results_dir="results",
+)
