@@ -1,0 +1,83 @@
+"""Check that two pipeline runs produced the same case data.
+
+    python tests/slurm/compare_outputs.py RESULTS_A RESULTS_B
+
+Every netCDF file under A must exist under B (same relative path) and the other
+way round; in each pair the data variables and coordinates must be equal
+(values, dims, NaNs in the same places) and so must the attributes, except the
+ones that depend on when and how fast the run went (wall-clock time, history).
+Exit status 0 when equal, 1 with a list of the differences otherwise.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+#: attributes that legitimately differ between two runs of the same case
+VOLATILE_ATTRS = {"wall_seconds", "history", "date_created", "hostname"}
+
+
+def _equal(a: xr.DataArray, b: xr.DataArray) -> bool:
+    if a.dims != b.dims or a.shape != b.shape:
+        return False
+    x, y = a.values, b.values
+    if x.dtype.kind in "fc":
+        return bool(np.array_equal(x, y, equal_nan=True))
+    return bool(np.array_equal(x, y))
+
+
+def _same_attr(x, y) -> bool:
+    x, y = np.asarray(x), np.asarray(y)
+    if x.dtype.kind in "fc" and y.dtype.kind in "fc":
+        return x.shape == y.shape and bool(np.array_equal(x, y, equal_nan=True))
+    return x.shape == y.shape and bool(np.array_equal(x, y))
+
+
+def compare_file(a: Path, b: Path) -> list[str]:
+    problems = []
+    with xr.open_dataset(a) as da, xr.open_dataset(b) as db:
+        for kind, va, vb in (("variable", da.data_vars, db.data_vars),
+                             ("coordinate", da.coords, db.coords)):
+            if set(va) != set(vb):
+                problems.append(f"{kind}s differ: {sorted(set(va) ^ set(vb))}")
+            for name in sorted(set(va) & set(vb)):
+                if not _equal(va[name], vb[name]):
+                    problems.append(f"{kind} {name} differs")
+        attrs_a = {k: v for k, v in da.attrs.items() if k not in VOLATILE_ATTRS}
+        attrs_b = {k: v for k, v in db.attrs.items() if k not in VOLATILE_ATTRS}
+        for key in sorted(set(attrs_a) | set(attrs_b)):
+            if key not in attrs_a or key not in attrs_b:
+                problems.append(f"attribute {key} only in one file")
+            elif not _same_attr(attrs_a[key], attrs_b[key]):
+                problems.append(f"attribute {key}: {attrs_a[key]!r} != {attrs_b[key]!r}")
+        if not da.data_vars:
+            problems.append("no data variables")
+    return problems
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) != 2:
+        print(__doc__, file=sys.stderr)
+        return 2
+    root_a, root_b = map(Path, argv)
+    files_a = {p.relative_to(root_a) for p in root_a.rglob("*.nc")}
+    files_b = {p.relative_to(root_b) for p in root_b.rglob("*.nc")}
+    failures = []
+    if not files_a:
+        failures.append(f"no netCDF files under {root_a}")
+    for only in sorted(files_a ^ files_b):
+        failures.append(f"{only}: only under {root_a if only in files_a else root_b}")
+    for rel in sorted(files_a & files_b):
+        failures.extend(f"{rel}: {p}" for p in compare_file(root_a / rel, root_b / rel))
+    if failures:
+        print("outputs differ:\n  " + "\n  ".join(failures))
+        return 1
+    print(f"{len(files_a)} netCDF files carry the same data under {root_a} and {root_b}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

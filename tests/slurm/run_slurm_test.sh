@@ -1,0 +1,146 @@
+#!/usr/bin/env bash
+# End-to-end test of the pipeline on a real (single-node, localhost) Slurm cluster.
+#
+#   tests/slurm/run_slurm_test.sh          # from anywhere; needs root and apt
+#
+# 1. installs Debian's slurmctld slurmd slurm-client munge if they are missing,
+#    and snakemake-executor-plugin-slurm into the project's Python if missing;
+# 2. copies the workflow (git's tracked + untracked, non-ignored files) twice into
+#    a scratch directory;
+# 3. runs the tiny study tests/slurm/tiny_config.yaml locally (--cores 2) in one
+#    copy and through `snakemake --workflow-profile workflow/profiles/slurm`
+#    (executor slurm) in the other, against a private cluster from
+#    tests/slurm/cluster.sh;
+# 4. checks that Slurm ran the jobs and that both runs' netCDF files carry the
+#    same data (tests/slurm/compare_outputs.py);
+# 5. stops exactly the daemons it started (by PID) and removes the scratch
+#    directory (kept on failure, and always with SPH_SLURM_KEEP=1).
+#
+# Exit status: 0 passed, 1 failed, 77 skipped (the reason is printed: not root,
+# no apt-get, packages not installable, no pipeline yet).
+# Environment: SPH_PYTHON (default: .venv/bin/python of the repo, else python3),
+# SPH_SLURM_REPO (the workflow to test; default: this repo),
+# SPH_SLURM_RUN_TIMEOUT (seconds per snakemake run, default 150).
+set -uo pipefail
+
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+repo=${SPH_SLURM_REPO:-$(cd "$here/../.." && pwd)}
+started=$(date +%s)
+
+say() { echo "[slurm-test] $*"; }
+skip() { echo "SKIP (slurm test): $*"; exit 77; }
+fail() { echo "FAIL (slurm test): $*"; exit 1; }
+
+# ------------------------------------------------------------------ can we run?
+[[ $(id -u) == 0 ]] || skip "needs root (munged, slurmctld and slurmd are started here)"
+packages=(slurmctld slurmd slurm-client munge)
+missing=()
+for b in munged slurmctld slurmd sbatch; do command -v "$b" >/dev/null || missing+=("$b"); done
+if ((${#missing[@]})); then
+    command -v apt-get >/dev/null || skip "Slurm is not installed (${missing[*]}) and there is no apt-get"
+    say "installing ${packages[*]} (missing: ${missing[*]})"
+    export DEBIAN_FRONTEND=noninteractive
+    if ! timeout -s KILL 300 apt-get install -y -qq --no-install-recommends "${packages[@]}" >/tmp/sph-slurm-apt.log 2>&1; then
+        timeout -s KILL 300 apt-get update -qq >>/tmp/sph-slurm-apt.log 2>&1
+        timeout -s KILL 300 apt-get install -y -qq --no-install-recommends "${packages[@]}" >>/tmp/sph-slurm-apt.log 2>&1 \
+            || skip "could not install ${packages[*]} with apt-get (see /tmp/sph-slurm-apt.log)"
+    fi
+fi
+
+if [[ -n ${SPH_PYTHON:-} ]]; then py=$SPH_PYTHON
+elif [[ -x $repo/.venv/bin/python ]]; then py=$repo/.venv/bin/python
+elif [[ -x $here/../../.venv/bin/python ]]; then py=$(cd "$here/../.." && pwd)/.venv/bin/python
+else py=$(command -v python3) || skip "no python3"
+fi
+# jobs call `python` / `snakemake` from PATH, on the node as here
+export PATH="$(dirname "$py"):$PATH"
+"$py" -c "import snakemake" 2>/dev/null || skip "snakemake is not installed for $py (pip install -e '.[pipeline]')"
+if ! "$py" -c "import snakemake_executor_plugin_slurm" 2>/dev/null; then
+    say "installing snakemake-executor-plugin-slurm into $py"
+    timeout -s KILL 300 "$py" -m pip install -q "snakemake-executor-plugin-slurm>=1,<3" \
+        || skip "could not pip install snakemake-executor-plugin-slurm"
+fi
+snakefile=""
+for f in Snakefile workflow/Snakefile; do [[ -f $repo/$f ]] && snakefile=$f && break; done
+[[ -n $snakefile ]] || skip "no Snakefile in $repo yet"
+
+# ------------------------------------------------------------------ scratch area
+work=$(mktemp -d /tmp/sph-slurm-test.XXXXXX)
+chmod 755 "$work"  # munged wants every directory above its socket world-executable
+state=$work/cluster
+result=1
+cleanup() {
+    bash "$here/cluster.sh" down "$state" >/dev/null 2>&1 || true
+    if [[ $result == 0 && -z ${SPH_SLURM_KEEP:-} ]]; then
+        rm -rf "$work"
+    else
+        say "kept $work (cluster logs in $state/log, snakemake logs in */.snakemake/log)"
+    fi
+}
+trap cleanup EXIT
+trap 'exit 1' INT TERM
+
+copy_workflow() {  # copy the workflow as git sees it (no results, no .snakemake)
+    local dest=$1
+    mkdir -p "$dest"
+    if git -C "$repo" rev-parse --git-dir >/dev/null 2>&1; then
+        (cd "$repo" && git ls-files -z --cached --others --exclude-standard \
+            | tar --null --ignore-failed-read -T - -cf - 2>/dev/null) | tar -xf - -C "$dest"
+    else
+        (cd "$repo" && tar --exclude=./results --exclude=./.snakemake --exclude=./.venv -cf - .) \
+            | tar -xf - -C "$dest"
+    fi
+    # the tiny study and the profile under test come from this checkout
+    mkdir -p "$dest/tests/slurm" "$dest/workflow/profiles"
+    cp "$here/tiny_config.yaml" "$dest/tests/slurm/tiny_config.yaml"
+    rm -rf "$dest/workflow/profiles/slurm"
+    cp -r "$here/../../workflow/profiles/slurm" "$dest/workflow/profiles/slurm"
+    rm -rf "$dest/results"/*
+}
+copy_workflow "$work/local"
+copy_workflow "$work/slurm"
+run_timeout=${SPH_SLURM_RUN_TIMEOUT:-150}
+config=(--configfile tests/slurm/tiny_config.yaml --replace-workflow-config)
+
+# ------------------------------------------------------------------ local reference run
+say "local run of the tiny study ($snakefile)"
+(cd "$work/local" && timeout -s KILL "$run_timeout" "$py" -m snakemake -s "$snakefile" --cores 2 \
+    "${config[@]}" >"$work/local.log" 2>&1) \
+    || { tail -n 40 "$work/local.log"; fail "local snakemake run failed (log: $work/local.log)"; }
+
+# ------------------------------------------------------------------ cluster
+say "starting a single-node Slurm cluster in $state"
+cluster_env=$(bash "$here/cluster.sh" up "$state") || fail "could not bring up Slurm (logs in $state/log)"
+eval "$cluster_env"   # export SLURM_CONF=...
+up_at=$(date +%s)
+
+# Without an accounting database sacct cannot answer, so job states come from
+# squeue (the cluster keeps finished jobs for MinJobAge=300 s); status checks
+# start after 1 s instead of 40 s; there are no accounts to guess.
+say "Slurm run of the tiny study (--workflow-profile workflow/profiles/slurm)"
+(cd "$work/slurm" && timeout -s KILL "$run_timeout" "$py" -m snakemake -s "$snakefile" \
+    --workflow-profile workflow/profiles/slurm "${config[@]}" \
+    --slurm-status-command squeue --slurm-init-seconds-before-status-checks 1 \
+    --slurm-no-account --latency-wait 5 --jobs 4 --retries 0 \
+    >"$work/slurm.log" 2>&1) \
+    || { tail -n 60 "$work/slurm.log"; for l in $(find "$work/slurm/.snakemake/slurm_logs" -name '*.log' 2>/dev/null | head -n 3); do echo "--- $l"; tail -n 20 "$l"; done
+         fail "snakemake --executor slurm failed (log: $work/slurm.log)"; }
+
+# ------------------------------------------------------------------ checks
+jobs_done=$(squeue --states=all -h -o '%T' | grep -c '^COMPLETED$' || true)
+jobs_bad=$(squeue --states=all -h -o '%T' | grep -vc '^COMPLETED$' || true)
+say "Slurm jobs: $jobs_done completed, $jobs_bad other"
+squeue --states=all -o '%.6i %.30j %.10T %.8M %.4C %.8m %.10l' | sed 's/^/    /'
+((jobs_done >= 2)) || fail "expected at least 2 completed Slurm jobs (one per case), got $jobs_done"
+((jobs_bad == 0)) || fail "$jobs_bad Slurm jobs did not complete"
+grep -q "submitted with SLURM jobid" "$work/slurm.log" || fail "snakemake did not submit through Slurm"
+
+results_local=$work/local/results results_slurm=$work/slurm/results
+[[ -d $results_local ]] || { results_local=$work/local; results_slurm=$work/slurm; }
+"$py" "$here/compare_outputs.py" "$results_local" "$results_slurm" \
+    || fail "the Slurm run's netCDF data differ from the local run's"
+
+result=0
+now=$(date +%s)
+say "PASSED in $((now - started)) s (cluster up to done: $((now - up_at)) s)"
+exit 0
