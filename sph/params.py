@@ -115,6 +115,8 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
     _P("eta2", 1e-4, "-", float, "Morris viscosity regularisation eta^2 / h^2 "
        "(Morris 1997 used 0.01; see README for its measured effect)", 0.0, 1.0,
        exclusive_minimum=True),
+    _P("laplacian_correction", True, "-", bool, "scale the viscous term so the kernel's "
+       "discrete second moment is exact (see README 'Accuracy')"),
     _P("wall_velocity", "morris", "-", str, "wall-particle velocity for the viscous term: "
        "per-pair linear extrapolation (Morris 1997) or Shepard mirror (Adami 2012)",
        choices=("morris", "adami")),

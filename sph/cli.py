@@ -1,0 +1,134 @@
+"""Command line: ``python -m sph run | params | schema | bench``."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+from .params import ParameterError, describe, json_schema, validate
+
+
+class ProgressPrinter:
+    """Percent, simulated time and ETA on stderr, at most every ``every`` seconds."""
+
+    def __init__(self, every: float = 5.0, stream=sys.stderr):
+        self.every, self.stream = every, stream
+        self.start = self.last = time.monotonic()
+
+    def __call__(self, t, t_end, step, steps):
+        now = time.monotonic()
+        if now - self.last < self.every and step < steps:
+            return
+        self.last = now
+        fraction = step / steps if steps else 1.0
+        eta = (now - self.start) * (1 - fraction) / fraction if fraction > 0 else float("nan")
+        print(f"[sph] {100 * fraction:5.1f} %  t = {t:.4g} / {t_end:.4g} s  step {step}/{steps}"
+              f"  elapsed {now - self.start:.0f} s  ETA {eta:.0f} s", file=self.stream, flush=True)
+
+
+def parse_value(text: str):
+    """YAML scalar, except that 1e-6 is a number (YAML 1.1 would read a string)."""
+    value = yaml.safe_load(text) if text.strip() else None
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            pass
+    return value
+
+
+def parse_assignments(items: list[str]) -> dict:
+    values = {}
+    for item in items:
+        if "=" not in item:
+            raise ParameterError("--set", item, "key=value")
+        key, text = item.split("=", 1)
+        values[key.strip()] = parse_value(text)
+    return values
+
+
+def load_params(path: str | None, assignments: list[str]) -> dict:
+    params = {}
+    if path:
+        loaded = yaml.safe_load(Path(path).read_text()) or {}
+        if not isinstance(loaded, dict):
+            raise ParameterError("--params", path, "a YAML mapping of parameter: value")
+        params.update(loaded)
+    params.update(parse_assignments(assignments))
+    return params
+
+
+def command_run(args) -> int:
+    from . import io, plan, run
+
+    try:
+        params = load_params(args.params, args.set)
+        info = plan(params)
+    except ParameterError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    p = info["params"]
+    print(f"[sph] {p['scene']} kernel={p['kernel']} fluid={info['fluid_particles']} "
+          f"wall={info['wall_particles']} dt={info['dt']:.3g} s steps={info['steps']}",
+          file=sys.stderr, flush=True)
+    ds = run(params, progress=None if args.quiet else ProgressPrinter(args.progress_seconds))
+    io.write_dataset(ds, args.out)
+    print(f"[sph] {ds.attrs['status']} in {ds.attrs['wall_seconds']:.1f} s -> {args.out}"
+          + (f" ({ds.attrs['divergence_reason']} at t = {ds.attrs['divergence_time']:.4g} s)"
+             if ds.attrs["status"] == "diverged" else ""), file=sys.stderr)
+    return 0
+
+
+def command_params(args) -> int:
+    print(describe())
+    return 0
+
+
+def command_schema(args) -> int:
+    print(json.dumps(json_schema(), indent=2))
+    return 0
+
+
+def command_bench(args) -> int:
+    from .bench import benchmark
+
+    for name, value in benchmark(threads=args.threads, repeats=args.repeats).items():
+        print(f"{name}: {value:.6g}" if isinstance(value, float) else f"{name}: {value}")
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m sph", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    run_parser = sub.add_parser("run", help="simulate one case and write its netCDF file")
+    run_parser.add_argument("--out", required=True, help="output netCDF path")
+    run_parser.add_argument("--params", help="YAML file of parameters")
+    run_parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                            help="set one parameter (repeatable; overrides --params)")
+    run_parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    run_parser.add_argument("--progress-seconds", type=float, default=5.0,
+                            help="seconds between progress lines (default 5)")
+    run_parser.set_defaults(handler=command_run)
+    sub.add_parser("params", help="list every parameter").set_defaults(handler=command_params)
+    sub.add_parser("schema", help="JSON schema of the parameters").set_defaults(
+        handler=command_schema)
+    bench_parser = sub.add_parser("bench", help="time the reference case")
+    bench_parser.add_argument("--threads", type=int, default=1)
+    bench_parser.add_argument("--repeats", type=int, default=5)
+    bench_parser.set_defaults(handler=command_bench)
+    args = parser.parse_args(argv)
+    try:
+        return args.handler(args)
+    except ParameterError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    except Exception as error:  # noqa: BLE001 - the exit status tells the pipeline
+        import traceback
+
+        traceback.print_exc()
+        print(f"error: internal failure: {error}", file=sys.stderr)
+        return 1

@@ -1,0 +1,206 @@
+"""The discretised equations, as gather loops over the neighbour list.
+
+Arrays hold fluid particles first (indices < n_fluid), then wall particles.
+Every loop writes only its own particle's entry: no atomics, and the results
+do not depend on the number of threads.
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit, prange
+
+from .kernels import shape, shape_derivative
+
+
+@njit(cache=True, inline="always")
+def minimum_image(d, period):
+    if period > 0.0:
+        if d > 0.5 * period:
+            d -= period
+        elif d < -0.5 * period:
+            d += period
+    return d
+
+
+@njit(cache=True, inline="always")
+def pressure_from_density(rho, rho0, c0, gamma, tait):
+    """Tait (Monaghan 1994; thesis eq. 1.44) or linear equation of state."""
+    if tait:
+        return rho0 * c0 * c0 / gamma * ((rho / rho0) ** gamma - 1.0)
+    return c0 * c0 * (rho - rho0)
+
+
+@njit(cache=True, inline="always")
+def density_from_pressure(p, rho0, c0, gamma, tait):
+    if tait:
+        base = 1.0 + p * gamma / (rho0 * c0 * c0)
+        return rho0 * max(base, 1e-12) ** (1.0 / gamma)
+    return rho0 + p / (c0 * c0)
+
+
+@njit(parallel=True, cache=True)
+def summation_density(pos, n_fluid, offsets, neighbours, mass, kcode, h, sigma, support,
+                      length, height, rho):
+    """rho_a = sum_b m W_ab, self term included (Monaghan 1992)."""
+    norm = sigma / (h * h)
+    self_term = mass * norm * shape(kcode, 0.0)
+    for a in prange(n_fluid):
+        total = self_term
+        for k in range(offsets[a], offsets[a + 1]):
+            b = neighbours[k]
+            rx = minimum_image(pos[a, 0] - pos[b, 0], length)
+            ry = minimum_image(pos[a, 1] - pos[b, 1], height)
+            q = math.sqrt(rx * rx + ry * ry) / h
+            if q < support:
+                total += mass * norm * shape(kcode, q)
+        rho[a] = total
+
+
+@njit(parallel=True, cache=True)
+def continuity_rate(pos, vel, n_fluid, offsets, neighbours, mass, kcode, h, sigma, support,
+                    length, height, drho):
+    """drho_a/dt = sum_b m (v_a - v_b) . grad_a W_ab; walls move with the wall (at rest)."""
+    norm = sigma / (h * h * h)
+    for a in prange(n_fluid):
+        total = 0.0
+        for k in range(offsets[a], offsets[a + 1]):
+            b = neighbours[k]
+            rx = minimum_image(pos[a, 0] - pos[b, 0], length)
+            ry = minimum_image(pos[a, 1] - pos[b, 1], height)
+            r = math.sqrt(rx * rx + ry * ry)
+            q = r / h
+            if q < support and r > 0.0:
+                vbx, vby = (vel[b, 0], vel[b, 1]) if b < n_fluid else (0.0, 0.0)
+                f = mass * norm * shape_derivative(kcode, q) / r
+                total += f * ((vel[a, 0] - vbx) * rx + (vel[a, 1] - vby) * ry)
+        drho[a] = total
+
+
+@njit(parallel=True, cache=True)
+def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, kcode, h,
+                      sigma, support, length, height, force_x, force_y, rho0, c0, gamma, tait):
+    """Wall pressure, density and mirrored velocity from the fluid (Adami et al. 2012, eqs 22, 27).
+
+    p_w = (sum_f p_f W_wf + g . sum_f rho_f r_wf W_wf) / sum_f W_wf with g the body force
+    (the walls do not accelerate); v_w = -sum_f v_f W_wf / sum_f W_wf (wall at rest).
+    """
+    norm = sigma / (h * h)
+    for w in prange(n_fluid, n_total):
+        weight = 0.0
+        pressure = 0.0
+        head = 0.0
+        ux = 0.0
+        uy = 0.0
+        for k in range(offsets[w], offsets[w + 1]):
+            f = neighbours[k]
+            rx = minimum_image(pos[w, 0] - pos[f, 0], length)
+            ry = minimum_image(pos[w, 1] - pos[f, 1], height)
+            q = math.sqrt(rx * rx + ry * ry) / h
+            if q < support:
+                wf = norm * shape(kcode, q)
+                weight += wf
+                pressure += p[f] * wf
+                head += rho[f] * (force_x * rx + force_y * ry) * wf
+                ux += vel[f, 0] * wf
+                uy += vel[f, 1] * wf
+        if weight > 0.0:
+            p[w] = (pressure + head) / weight
+            vel[w, 0] = -ux / weight
+            vel[w, 1] = -uy / weight
+        else:
+            p[w] = 0.0
+            vel[w, 0] = 0.0
+            vel[w, 1] = 0.0
+        rho[w] = density_from_pressure(p[w], rho0, c0, gamma, tait)
+
+
+@njit(parallel=True, cache=True)
+def accelerations(pos, vel, rho, p, n_fluid, offsets, neighbours, wall_depth, half_width,
+                  mass, kcode, h, sigma, support, length, height, nu, eta2, force_x, force_y,
+                  alpha, c0, morris_walls, beta_max, correction, moment, acc):
+    """Pressure gradient, laminar viscosity, artificial viscosity and body force.
+
+    Pressure: -sum_b m (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab (thesis eq. 1.36).
+    Viscosity: sum_b m (mu_a + mu_b)/(rho_a rho_b) r_ab.grad_a W_ab/(r^2 + eta^2) v_ab
+    (Morris, Fox & Zhu 1997, eq. 8), with mu = rho nu so the fluid has exactly nu.
+    Morris walls: v_ab = min(beta_max, 1 + d_b/d_a) v_a, the linear extrapolation of the
+    velocity through zero at the wall (Morris 1997, sect. 3.2); otherwise the wall
+    velocity is the Adami mirror value stored in vel.
+    Artificial viscosity: Monaghan 1992, thesis eq. 1.45.
+    Laplacian correction: the viscous pair term is scaled by (c_a + c_b)/2 (c_a for a wall
+    neighbour), where c = 1 / moment and moment_a = sum_b V_b (-r dW/dr) r^2/(r^2+eta^2) / 2
+    equals 1 for an
+    exact quadrature of the kernel (the trace of the renormalisation of Fatehi & Manzari
+    2011). ``moment`` is written for the next step; all-ones ``correction`` switches it off.
+    """
+    norm = sigma / (h * h * h)
+    for a in prange(n_fluid):
+        ax = force_x
+        ay = force_y
+        second_moment = 0.0
+        pa = p[a] / (rho[a] * rho[a])
+        for k in range(offsets[a], offsets[a + 1]):
+            b = neighbours[k]
+            rx = minimum_image(pos[a, 0] - pos[b, 0], length)
+            ry = minimum_image(pos[a, 1] - pos[b, 1], height)
+            r2 = rx * rx + ry * ry
+            r = math.sqrt(r2)
+            q = r / h
+            if q >= support or r == 0.0:
+                continue
+            dwdr = norm * shape_derivative(kcode, q)
+            second_moment -= mass / rho[b] * r * dwdr * r2 / (r2 + eta2)
+            if b < n_fluid:
+                scale = 0.5 * (correction[a] + correction[b])
+            else:
+                scale = correction[a]
+            if b < n_fluid or not morris_walls:
+                vx = vel[a, 0] - vel[b, 0]
+                vy = vel[a, 1] - vel[b, 1]
+            else:
+                depth_a = (half_width - pos[a, 1]) if pos[b, 1] > 0.0 else (pos[a, 1] + half_width)
+                beta = min(beta_max, 1.0 + wall_depth[b - n_fluid] / max(depth_a, 1e-300))
+                vx = beta * vel[a, 0]
+                vy = beta * vel[a, 1]
+            pressure = -mass * (pa + p[b] / (rho[b] * rho[b])) * dwdr / r
+            viscous = scale * mass * nu * (rho[a] + rho[b]) / (rho[a] * rho[b]) * r * dwdr \
+                / (r2 + eta2)
+            ax += pressure * rx + viscous * vx
+            ay += pressure * ry + viscous * vy
+            if alpha > 0.0:
+                vr = vx * rx + vy * ry
+                if vr < 0.0:
+                    mu_ab = h * vr / (r2 + 0.01 * h * h)
+                    pi_ab = -alpha * c0 * mu_ab / (0.5 * (rho[a] + rho[b]))
+                    ax -= mass * pi_ab * dwdr * rx / r
+                    ay -= mass * pi_ab * dwdr * ry / r
+        acc[a, 0] = ax
+        acc[a, 1] = ay
+        moment[a] = 0.5 * second_moment
+
+
+@njit(parallel=True, cache=True)
+def equation_of_state(rho, n_fluid, rho0, c0, gamma, tait, p):
+    for a in prange(n_fluid):
+        p[a] = pressure_from_density(rho[a], rho0, c0, gamma, tait)
+
+
+@njit(cache=True)
+def health(pos, vel, rho, n_fluid, rho0, half_width, walls):
+    """(non-finite?, max |rho/rho0 - 1|, max speed, fluid particle outside the walls?)."""
+    nonfinite = False
+    crossed = False
+    worst_density = 0.0
+    fastest = 0.0
+    for a in range(n_fluid):
+        speed2 = vel[a, 0] * vel[a, 0] + vel[a, 1] * vel[a, 1]
+        if not (math.isfinite(speed2) and math.isfinite(rho[a])
+                and math.isfinite(pos[a, 0]) and math.isfinite(pos[a, 1])):
+            nonfinite = True
+            continue
+        worst_density = max(worst_density, abs(rho[a] / rho0 - 1.0))
+        fastest = max(fastest, speed2)
+        if walls and abs(pos[a, 1]) > half_width:
+            crossed = True
+    return nonfinite, worst_density, math.sqrt(fastest), crossed

@@ -1,0 +1,121 @@
+"""The case Dataset (CF-style) and its atomic netCDF4 write."""
+from __future__ import annotations
+
+import datetime
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from . import __version__
+from .params import PARAMETERS
+
+# name: (dims, units, long_name)
+VARIABLES = {
+    "error_l2": (("time",), "1", "relative L2 velocity error over fluid particles"),
+    "error_max": (("time",), "1", "maximum velocity error divided by v0"),
+    "error_thesis": (("time",), "1", "mean relative error of the binned profile (thesis metric)"),
+    "velocity_profile": (("time", "y"), "m s-1", "binned x velocity across the channel"),
+    "velocity_profile_exact": (("time", "y"), "m s-1",
+                               "analytic x velocity averaged over the same particles"),
+    "mean_velocity_x": (("time",), "m s-1", "mean x velocity of the fluid"),
+    "max_density_deviation": (("time",), "1", "maximum |rho/rho0 - 1| over the fluid"),
+    "snapshot_time": (("snapshot",), "s", "time of the particle snapshot"),
+    "position_x": (("snapshot", "particle"), "m", "fluid particle x position"),
+    "position_y": (("snapshot", "particle"), "m", "fluid particle y position"),
+    "velocity_x": (("snapshot", "particle"), "m s-1", "fluid particle x velocity"),
+    "velocity_y": (("snapshot", "particle"), "m s-1", "fluid particle y velocity"),
+    "density": (("snapshot", "particle"), "kg m-3", "fluid particle density"),
+    "pressure": (("snapshot", "particle"), "Pa", "fluid particle pressure"),
+    "wall_position_x": (("wall_particle",), "m", "wall particle x position"),
+    "wall_position_y": (("wall_particle",), "m", "wall particle y position"),
+}
+DERIVED_UNITS = {"dx": "m", "h": "m", "support_radius": "m", "segment_length": "m", "dt": "s",
+                 "c0": "m s-1", "body_force": "m s-2", "divergence_time": "s",
+                 "wall_seconds": "s"}
+
+
+def attribute(value):
+    """netCDF attributes hold no None or bool."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if value is None:
+        return ""
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (np.floating,)):
+        return float(value)
+    return value
+
+
+def to_dataset(records, snapshots, edges, wall_position, params, derived) -> xr.Dataset:
+    time = np.array([r["time"] for r in records], dtype=float)
+    n_bins = len(edges) - 1
+    n_fluid = len(snapshots[0]["position"]) if snapshots else 0
+
+    def series(name):
+        return np.array([r[name] for r in records], dtype=float).reshape(len(records))
+
+    def profiles(name):
+        return np.array([r[name] for r in records], dtype=float).reshape(len(records), n_bins)
+
+    def snap(field, column=None):
+        values = [s[field] if column is None else s[field][:, column] for s in snapshots]
+        return np.array(values, dtype=float).reshape(len(snapshots), n_fluid)
+
+    data = {
+        "error_l2": series("error_l2"), "error_max": series("error_max"),
+        "error_thesis": series("error_thesis"), "velocity_profile": profiles("velocity_profile"),
+        "velocity_profile_exact": profiles("velocity_profile_exact"),
+        "mean_velocity_x": series("mean_velocity_x"),
+        "max_density_deviation": series("max_density_deviation"),
+        "snapshot_time": np.array([s["time"] for s in snapshots], dtype=float),
+        "position_x": snap("position", 0), "position_y": snap("position", 1),
+        "velocity_x": snap("velocity", 0), "velocity_y": snap("velocity", 1),
+        "density": snap("density"), "pressure": snap("pressure"),
+        "wall_position_x": wall_position[:, 0], "wall_position_y": wall_position[:, 1],
+    }
+    ds = xr.Dataset(
+        {name: (VARIABLES[name][0], values, {"units": VARIABLES[name][1],
+                                             "long_name": VARIABLES[name][2]})
+         for name, values in data.items()},
+        coords={
+            "time": ("time", time, {"units": "s", "long_name": "simulated time",
+                                    "standard_name": "time"}),
+            "y": ("y", 0.5 * (edges[1:] + edges[:-1]),
+                  {"units": "m", "long_name": "profile bin centre across the channel"}),
+        })
+    ds.attrs.update({name: attribute(params[name]) for name in PARAMETERS})
+    ds.attrs.update({name: attribute(value) for name, value in derived.items()})
+    ds.attrs["units_of_attributes"] = "; ".join(
+        [f"{n}: {p.unit}" for n, p in PARAMETERS.items() if p.unit != "-"]
+        + [f"{n}: {u}" for n, u in DERIVED_UNITS.items()])
+    ds.attrs.update(
+        Conventions="CF-1.8", title=f"SPH {params['scene']} case, kernel {params['kernel']}",
+        sph_version=__version__, source="sph (weakly compressible SPH)",
+        history=f"{datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds')}"
+                f" created by sph {__version__}")
+    return ds
+
+
+def write_dataset(ds: xr.Dataset, path) -> Path:
+    """Write compressed netCDF4 under a temporary name, then rename over ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    encoding = {name: {"zlib": True, "complevel": 4} for name in ds.data_vars}
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(handle)
+    try:
+        ds.to_netcdf(temporary, engine="netcdf4", encoding=encoding)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read_dataset(path) -> xr.Dataset:
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        return ds.load()

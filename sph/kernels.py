@@ -1,0 +1,136 @@
+"""Smoothing kernels W(r, h) = sigma_dim / h^dim * f(q), q = r / h.
+
+Each kernel is a small object: ``w(q)`` and ``dw(q)`` (= df/dq) act on the
+dimensionless shape f, ``support`` is the cut-off radius in units of h and
+``sigma[dim]`` the exact normalisation in 1, 2 and 3 dimensions, stated once
+here. The numba loops call ``shape`` and ``shape_derivative`` with the kernel's
+integer ``code`` so one compiled loop serves every kernel.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+_E9 = math.exp(-9.0)
+
+
+@dataclass(frozen=True)
+class Kernel:
+    name: str
+    code: int
+    support: float  # cut-off radius / h
+    sigma: dict  # dimension -> normalisation constant
+    h_over_dx: float  # default smoothing length / spacing (see README "Choice of h")
+    source: str
+
+    def w(self, q):
+        return _vectorised(shape, self.code, q)
+
+    def dw(self, q):
+        return _vectorised(shape_derivative, self.code, q)
+
+    def value(self, r, h, dim=2):
+        """W(r, h) in 1 / m^dim."""
+        return self.sigma[dim] / h**dim * self.w(np.asarray(r) / h)
+
+    def gradient_magnitude(self, r, h, dim=2):
+        """dW/dr in 1 / m^(dim+1)."""
+        return self.sigma[dim] / h ** (dim + 1) * self.dw(np.asarray(r) / h)
+
+
+def _vectorised(fn, code, q):
+    q = np.asarray(q, dtype=np.float64)
+    out = np.empty(q.shape)
+    flat_q, flat_out = q.reshape(-1), out.reshape(-1)
+    for i in range(flat_q.size):
+        flat_out[i] = fn(code, flat_q[i])
+    return out
+
+
+KERNELS = {k.name: k for k in [
+    # exp(-q^2) truncated at q = 3; sigma integrates the truncated shape exactly.
+    Kernel("gaussian", 0, 3.0, {1: 1 / (math.sqrt(math.pi) * math.erf(3.0)),
+                                2: 1 / (math.pi * (1 - _E9)),
+                                3: 1 / (math.pi**1.5 * (math.erf(3.0) - 6 * _E9 / math.sqrt(math.pi)))},
+           1.0, "Monaghan 1992; thesis eq. 1.37 (with support 3h)"),
+    Kernel("quadratic", 1, 2.0, {1: 1.0, 2: 2 / math.pi, 3: 5 / (4 * math.pi)},
+           1.3, "Johnson, Stryk & Beissel 1996; thesis eq. 1.38"),
+    Kernel("cubic", 2, 2.0, {1: 2 / 3, 2: 10 / (7 * math.pi), 3: 1 / math.pi},
+           1.3, "Monaghan & Lattanzio 1985; thesis eq. 1.39"),
+    Kernel("quintic", 3, 3.0, {1: 1 / 120, 2: 7 / (478 * math.pi), 3: 1 / (120 * math.pi)},
+           1.0, "Morris, Fox & Zhu 1997 quintic spline"),
+    Kernel("wendland", 4, 2.0, {1: 3 / 4, 2: 7 / (4 * math.pi), 3: 21 / (16 * math.pi)},
+           1.5, "Wendland 1995 C2; thesis eq. 1.40 ('quintic')"),
+]}
+
+
+def get(name: str) -> Kernel:
+    return KERNELS[name]
+
+
+@njit(cache=True, inline="always")
+def shape(code, q):
+    if code == 0:
+        return math.exp(-q * q) if q < 3.0 else 0.0
+    if code == 1:
+        return (0.1875 * q - 0.75) * q + 0.75 if q < 2.0 else 0.0
+    if code == 2:
+        if q < 1.0:
+            return 1.0 - 1.5 * q * q + 0.75 * q * q * q
+        if q < 2.0:
+            t = 2.0 - q
+            return 0.25 * t * t * t
+        return 0.0
+    if code == 3:
+        if q >= 3.0:
+            return 0.0
+        t3 = 3.0 - q
+        value = t3 * t3 * t3 * t3 * t3
+        if q < 2.0:
+            t2 = 2.0 - q
+            value -= 6.0 * t2 * t2 * t2 * t2 * t2
+            if q < 1.0:
+                t1 = 1.0 - q
+                value += 15.0 * t1 * t1 * t1 * t1 * t1
+        return value
+    if q >= 2.0:
+        return 0.0
+    t = 1.0 - 0.5 * q
+    t2 = t * t
+    return t2 * t2 * (2.0 * q + 1.0)
+
+
+@njit(cache=True, inline="always")
+def shape_derivative(code, q):
+    """df/dq; every kernel is zero and flat beyond its support."""
+    if code == 0:
+        return -2.0 * q * math.exp(-q * q) if q < 3.0 else 0.0
+    if code == 1:
+        return 0.375 * q - 0.75 if q < 2.0 else 0.0
+    if code == 2:
+        if q < 1.0:
+            return -3.0 * q + 2.25 * q * q
+        if q < 2.0:
+            t = 2.0 - q
+            return -0.75 * t * t
+        return 0.0
+    if code == 3:
+        if q >= 3.0:
+            return 0.0
+        t3 = 3.0 - q
+        value = -5.0 * t3 * t3 * t3 * t3
+        if q < 2.0:
+            t2 = 2.0 - q
+            value += 30.0 * t2 * t2 * t2 * t2
+            if q < 1.0:
+                t1 = 1.0 - q
+                value -= 75.0 * t1 * t1 * t1 * t1
+        return value
+    if q >= 2.0:
+        return 0.0
+    # d/dq (1 - q/2)^4 (2q + 1) = -5 q (1 - q/2)^3
+    t = 1.0 - 0.5 * q
+    return -5.0 * q * t * t * t

@@ -1,0 +1,70 @@
+"""Verlet neighbour lists in compressed-row form, built with a periodic k-d tree.
+
+Particles move far less than one spacing over a whole run here, so a list built
+with a skin is reused for many steps and rebuilt only when some particle has
+moved more than half the skin (Verlet 1967).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from scipy.spatial import cKDTree
+
+
+@dataclass
+class NeighbourList:
+    offsets: np.ndarray  # (n_total + 1,) int64: row a is neighbours[offsets[a]:offsets[a+1]]
+    neighbours: np.ndarray  # int32, sorted within each row
+    radius: float  # search radius = support + skin, m
+    reference: np.ndarray  # positions at build time, to decide when to rebuild
+
+    @property
+    def pairs(self) -> int:
+        return int(self.offsets[-1])
+
+
+def build(position: np.ndarray, n_fluid: int, radius: float, length: float, height: float
+          ) -> NeighbourList:
+    """All fluid-fluid and fluid-wall pairs closer than ``radius``.
+
+    x is periodic with period ``length``; y is periodic with ``height`` when it is
+    positive (no walls) and bounded otherwise. Wall-wall pairs are never needed.
+    """
+    x = np.mod(position[:, 0], length)
+    x[x >= length] -= length
+    if height > 0:
+        y = np.mod(position[:, 1], height)
+        y[y >= height] -= height
+        box = [length, height]
+    else:
+        # a box far larger than the extent makes the y wrap-around unreachable
+        low, extent = position[:, 1].min(), np.ptp(position[:, 1])
+        y = position[:, 1] - low
+        box = [length, 4 * (extent + radius) + 1e-300]
+    tree = cKDTree(np.column_stack([x, y]), boxsize=box)
+    pairs = tree.query_pairs(radius, output_type="ndarray")
+    pairs = pairs[(pairs[:, 0] < n_fluid) | (pairs[:, 1] < n_fluid)]
+    source = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    target = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    order = np.lexsort((target, source))
+    source, target = source[order], target[order]
+    counts = np.bincount(source, minlength=len(position))
+    offsets = np.zeros(len(position) + 1, dtype=np.int64)
+    np.cumsum(counts, out=offsets[1:])
+    return NeighbourList(offsets, target.astype(np.int32), radius, position.copy())
+
+
+@njit(cache=True)
+def max_displacement(position, reference, n_fluid, length, height):
+    """Largest fluid displacement since the list was built (minimum image)."""
+    largest = 0.0
+    for a in range(n_fluid):
+        dx = position[a, 0] - reference[a, 0]
+        dx -= length * round(dx / length)
+        dy = position[a, 1] - reference[a, 1]
+        if height > 0.0:
+            dy -= height * round(dy / height)
+        largest = max(largest, dx * dx + dy * dy)
+    return largest ** 0.5
