@@ -23,7 +23,10 @@ class Kernel:
     code: int
     support: float  # cut-off radius / h
     sigma: dict  # dimension -> normalisation constant
-    h_over_dx: float  # default smoothing length / spacing (see README "Choice of h")
+    # Default h/dx: every kernel reaches 2.4 dx (about 20 neighbours). With the Laplacian
+    # correction the error is set by the wall extrapolation across the support, so the
+    # smallest support that keeps a robust neighbour count is the most accurate (README).
+    h_over_dx: float
     source: str
 
     def w(self, q):
@@ -55,15 +58,15 @@ KERNELS = {k.name: k for k in [
     Kernel("gaussian", 0, 3.0, {1: 1 / (math.sqrt(math.pi) * math.erf(3.0)),
                                 2: 1 / (math.pi * (1 - _E9)),
                                 3: 1 / (math.pi**1.5 * (math.erf(3.0) - 6 * _E9 / math.sqrt(math.pi)))},
-           1.0, "Monaghan 1992; thesis eq. 1.37 (with support 3h)"),
+           0.8, "Monaghan 1992; thesis eq. 1.37 (with support 3h)"),
     Kernel("quadratic", 1, 2.0, {1: 1.0, 2: 2 / math.pi, 3: 5 / (4 * math.pi)},
-           1.3, "Johnson, Stryk & Beissel 1996; thesis eq. 1.38"),
+           1.2, "Johnson, Stryk & Beissel 1996; thesis eq. 1.38"),
     Kernel("cubic", 2, 2.0, {1: 2 / 3, 2: 10 / (7 * math.pi), 3: 1 / math.pi},
-           1.3, "Monaghan & Lattanzio 1985; thesis eq. 1.39"),
+           1.2, "Monaghan & Lattanzio 1985; thesis eq. 1.39"),
     Kernel("quintic", 3, 3.0, {1: 1 / 120, 2: 7 / (478 * math.pi), 3: 1 / (120 * math.pi)},
-           1.0, "Morris, Fox & Zhu 1997 quintic spline"),
+           0.8, "Morris, Fox & Zhu 1997 quintic spline"),
     Kernel("wendland", 4, 2.0, {1: 3 / 4, 2: 7 / (4 * math.pi), 3: 21 / (16 * math.pi)},
-           1.5, "Wendland 1995 C2; thesis eq. 1.40 ('quintic')"),
+           1.2, "Wendland 1995 C2; thesis eq. 1.40 ('quintic')"),
 ]}
 
 

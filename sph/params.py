@@ -132,7 +132,9 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        "min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu)", 0.0, 100.0, exclusive_minimum=True),
     _P("layout", "lattice", "-", str, "initial particle layout (lattice = isotropic; the "
        "others are the thesis's)", choices=LAYOUTS),
-    _P("seed", 0, "-", int, "seed for the random layout", 0, 2**32 - 1),
+    _P("jitter", 0.0, "-", float, "random displacement of each initial fluid particle, "
+       "as a fraction of the spacing (uniform in a square)", 0.0, 0.5),
+    _P("seed", 0, "-", int, "seed for the random layout and the jitter", 0, 2**32 - 1),
     _P("profile_bins", None, "-", int, "bins of the velocity profile across y "
        "(null = particles across)", 2, 10_000, nullable=True),
     _P("density_tolerance", 0.1, "-", float, "diverged when max |rho/rho0 - 1| exceeds this",

@@ -81,6 +81,10 @@ def poiseuille(p: dict) -> Scene:
     across, along = g["particles_across"], g["particles_along"]
     length = g["segment_length"]
     fluid = _layout(p["layout"], across, along, dx, d, length, p["seed"])
+    if p["jitter"] > 0:
+        rng = np.random.default_rng([p["seed"], 1])
+        fluid = fluid + rng.uniform(-p["jitter"] * dx, p["jitter"] * dx, fluid.shape)
+        fluid[:, 0] %= length  # rows start dx/2 from the walls: jitter < dx/2 never crosses
     columns = (np.arange(along) + 0.5) * dx
     walls, normal = [], []
     for k in range(g["wall_layers"]):

@@ -220,6 +220,14 @@ def config_digest(config: Mapping[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def source_digest(paths: Iterable[str | Path]) -> str:
+    """sha256 (16 hex digits) of the names and contents of source files."""
+    digest = hashlib.sha256()
+    for path in sorted(Path(p) for p in paths):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
 # --------------------------------------------------------------------------- cases
 def failed_case_dataset(params: Mapping[str, Any], error: str, returncode: int,
                         wall_seconds: float = float("nan")) -> xr.Dataset:

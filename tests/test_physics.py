@@ -1,0 +1,91 @@
+"""Short physics runs against the analytic solution and conservation laws."""
+import numpy as np
+import pytest
+
+import sph
+
+SHORT = dict(length_ratio=0, output_interval=0.125, t_end=0.5)  # D = 1 mm: nu t/d^2 = 0.5 and 2
+
+
+def errors(kernel, across, **extra):
+    ds = sph.run(dict(SHORT, kernel=kernel, particles_across=across, **extra))
+    assert ds.attrs["status"] == "completed"
+    return ds.error_l2.sel(time=[0.125, 0.5]).values
+
+
+@pytest.mark.parametrize("kernel", ["gaussian", "quadratic", "cubic", "quintic", "wendland"])
+def test_error_falls_with_resolution(kernel):
+    coarse, fine = errors(kernel, 10), errors(kernel, 20)
+    # second order expected; demanding a factor 2.5 leaves room for the coarse-grid pre-asymptotics
+    assert np.all(fine < coarse / 2.5), (coarse, fine)
+    assert np.all(fine < 0.01)
+
+
+def test_best_kernel_accuracy_and_order():
+    e20, e40 = errors("quintic", 20), errors("quintic", 40)
+    assert np.all(e40 <= 1e-3), e40  # the issue's bound: 0.1 % at 40 across, both times
+    order = np.log2(e20 / e40)
+    assert np.all(order >= 1.8), order
+
+
+@pytest.mark.slow
+def test_best_kernel_at_80_across():
+    e40, e80 = errors("quintic", 40), errors("quintic", 80)
+    assert np.all(e80 <= 3e-4), e80
+    assert np.all(np.log2(e40 / e80) >= 1.8)
+
+
+def test_fluid_at_rest_stays_at_rest():
+    ds = sph.run(dict(kernel="quintic", particles_across=12, length_ratio=0, body_force=0.0,
+                      t_end=0.1, output_interval=0.05))
+    assert ds.attrs["status"] == "completed"
+    speeds = np.hypot(ds.velocity_x, ds.velocity_y)
+    assert float(speeds.max()) < 1e-12 * 1.25e-5
+    assert float(ds.max_density_deviation.max()) < 1e-9
+
+
+@pytest.mark.parametrize("kernel", ["quintic", "cubic"])
+def test_momentum_without_walls_grows_as_force_times_time(kernel):
+    """Periodic in x and y: internal forces cancel pairwise, so d<u>/dt = F exactly."""
+    ds = sph.run(dict(kernel=kernel, particles_across=12, length_ratio=0, walls=False,
+                      jitter=0.1, seed=3, t_end=0.2, output_interval=0.05))
+    assert ds.attrs["status"] == "completed"
+    force = ds.attrs["body_force"]
+    np.testing.assert_allclose(ds.mean_velocity_x.values, force * ds.time.values, rtol=1e-10)
+
+
+def test_large_time_step_diverges_cleanly():
+    ds = sph.run(dict(kernel="quintic", particles_across=10, length_ratio=0, dt_factor=8,
+                      t_end=0.5, output_interval=0.01))
+    assert ds.attrs["status"] == "diverged"
+    assert ds.attrs["divergence_reason"]
+    assert 0 < ds.attrs["divergence_step"] < ds.attrs["steps"] + 1
+    assert 0 < ds.attrs["divergence_time"] < 0.5
+    # what was computed before the blow-up is kept and is finite
+    assert ds.sizes["time"] < 50
+    assert np.all(np.isfinite(ds.error_l2.values))
+
+
+def test_runs_are_bitwise_reproducible():
+    params = dict(kernel="cubic", particles_across=10, length_ratio=0, jitter=0.1, seed=7,
+                  t_end=0.05, output_interval=0.01, threads=2)
+    a, b = sph.run(params), sph.run(params)
+    for name in a.data_vars:
+        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+    assert a.attrs["params_hash"] == b.attrs["params_hash"]
+
+
+def test_thread_count_does_not_change_results():
+    params = dict(kernel="quintic", particles_across=10, length_ratio=0, t_end=0.05,
+                  output_interval=0.01)
+    one, two = sph.run(dict(params, threads=1)), sph.run(dict(params, threads=2))
+    np.testing.assert_array_equal(one.velocity_x.values, two.velocity_x.values)
+
+
+def test_continuity_density_agrees_with_summation():
+    base = dict(kernel="quintic", particles_across=16, length_ratio=0, t_end=0.25,
+                output_interval=0.125)
+    summed = sph.run(base)
+    continuity = sph.run(dict(base, density_method="continuity"))
+    assert continuity.attrs["status"] == "completed"
+    assert float(continuity.error_l2[-1]) < 1.05 * float(summed.error_l2[-1])
