@@ -117,11 +117,22 @@ up_at=$(date +%s)
 # Without an accounting database sacct cannot answer, so job states come from
 # squeue (the cluster keeps finished jobs for MinJobAge=300 s); status checks
 # start after 1 s instead of 40 s; there are no accounts to guess.
+# The profile asks up to 4 GB for the table and notebook jobs; on a small
+# machine the single node cannot offer that, so ask for 1 GB there.
+small=()
+node_mb=$(sinfo -h -N -o '%m' | head -n 1)
+if [[ $node_mb =~ ^[0-9]+$ ]] && ((node_mb < 8000)); then
+    say "node has only $node_mb MB: asking 1000 MB for the non-simulation rules"
+    small=(--set-resources aggregate_study:mem_mb=1000 aggregate_study:runtime=30
+           case_notebook:mem_mb=1000 case_notebook:runtime=30
+           study_notebook:mem_mb=1000 study_notebook:runtime=30
+           landing_page:mem_mb=1000 landing_page:runtime=30)
+fi
 say "Slurm run of the tiny study (--workflow-profile workflow/profiles/slurm)"
 (cd "$work/slurm" && timeout -s KILL "$run_timeout" "$py" -m snakemake -s "$snakefile" \
     --workflow-profile workflow/profiles/slurm "${config[@]}" \
     --slurm-status-command squeue --slurm-init-seconds-before-status-checks 1 \
-    --slurm-no-account --latency-wait 5 --jobs 4 --retries 0 \
+    --slurm-no-account --latency-wait 5 --jobs 4 --retries 0 "${small[@]}" \
     >"$work/slurm.log" 2>&1) \
     || { tail -n 60 "$work/slurm.log"; for l in $(find "$work/slurm/.snakemake/slurm_logs" -name '*.log' 2>/dev/null | head -n 3); do echo "--- $l"; tail -n 20 "$l"; done
          fail "snakemake --executor slurm failed (log: $work/slurm.log)"; }

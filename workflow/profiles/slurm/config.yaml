@@ -1,43 +1,40 @@
 # Run the SPH study pipeline on a Slurm cluster (snakemake-executor-plugin-slurm).
 #
 #   pip install -e '.[pipeline,slurm]'
-#   snakemake --workflow-profile workflow/profiles/slurm
+#   snakemake --workflow-profile workflow/profiles/slurm \
+#       --default-resources slurm_partition=NAME slurm_account=NAME   # if your site needs them
 #
-# Run it from a login node, inside tmux/screen: Snakemake stays up and submits
-# one Slurm job per simulation case. Cheap aggregation rules run on the login
-# node when the pipeline lists them in `localrules:`.
+# Start it on a login node inside tmux/screen: Snakemake stays up, submits one
+# Slurm job per simulation case and one per table/notebook/page, and follows
+# them with sacct (clusters without an accounting database: add
+# `--slurm-status-command squeue`; that needs MinJobAge >= 3 x the status
+# check interval below).
 #
-# Per-case memory and wall time are not set here: the simulate rule asks
-# sph.resources.estimate_resources() for each case (more particles and more
-# steps ask for more), and threads come from the study's `threads` option
-# (they become --cpus-per-task). The values below are defaults for every other
-# rule and a fallback.
-#
-# Site-specific settings belong on the command line or in your own --profile:
-#   partition / account:  --default-resources slurm_partition=NAME slurm_account=NAME
-#                         (that replaces the whole default-resources list below, so
-#                         repeat mem_mb and runtime) or export SBATCH_PARTITION /
-#                         SBATCH_ACCOUNT before starting Snakemake;
-#   no accounting DB:     --slurm-status-command squeue (needs MinJobAge >= 3 x
-#                         the status-check interval below).
-# Settings given here override the same keys of a --profile; command-line
-# options override both.
+# Requests per job:
+# * simulate_case: memory and wall time come from the rule itself, per case, via
+#   sph.resources.estimate_resources (they grow with particles and steps, and
+#   double on the retry); cpus-per-task = the study's `threads` option.
+# * the other rules: set-resources below.
+# This profile deliberately sets no `default-resources`, so that a site profile's
+# (`--profile mysite`) or the command line's default-resources (partition,
+# account, ...) still apply: a workflow profile replaces, key by key, the same
+# keys of a --profile, and the command line replaces both.
 
 executor: slurm
 
 # at most this many Slurm jobs queued or running at once
 jobs: 100
-# submit at most this many jobs per second (be nice to slurmctld)
+# submit at most 10 jobs per second and query states at most once a second
+# (be gentle with slurmctld)
 max-jobs-per-timespan: 10/1s
-# status queries per second
 max-status-checks-per-second: 1
 
 # an output written on a compute node may take a while to appear on the
 # login node's view of a shared file system
 latency-wait: 60
 
-# a case that hit its memory or time limit is resubmitted once; the
-# simulate rule's requests scale with the attempt number, so it asks for twice
+# a job that hit its memory or time limit is resubmitted once; simulate_case's
+# requests scale with the attempt number, so the retry asks for twice as much
 retries: 1
 
 rerun-incomplete: true
@@ -45,21 +42,20 @@ keep-going: true
 printshellcmds: true
 show-failed-logs: true
 
-# local (login node) rules: one core
-local-cores: 1
-
-default-resources:
-  mem_mb: 2000
-  runtime: 30 # minutes
-
-# rules of the pipeline that are heavier than the defaults (rules not present in
-# the workflow are ignored)
 set-resources:
-  report:
+  aggregate_study: # reads every case file of a study
     mem_mb: 4000
     runtime: 30
+  case_notebook: # papermill + a Jupyter kernel + nbconvert
+    mem_mb: 3000
+    runtime: 20
+  study_notebook:
+    mem_mb: 4000
+    runtime: 30
+  landing_page:
+    mem_mb: 1000
+    runtime: 10
 
 # the executor's own settings
 slurm-init-seconds-before-status-checks: 20
 slurm-logdir: .snakemake/slurm_logs
-slurm-keep-successful-logs: false
