@@ -19,7 +19,7 @@ def benchmark(threads: int = 1, repeats: int = 5, steps: int = 400) -> dict:
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     info = plan(dict(REFERENCE, threads=threads))
     system, _ = build_system(info)
-    system.update_neighbours(force=True)
+    system.update_neighbours()
     system.compute_forces()
     pairs = system.interactions()
     dt = info["dt"]

@@ -12,6 +12,11 @@ from numba import njit, prange
 
 from .kernels import shape, shape_derivative
 
+# Pair loops may reassociate and use reciprocals; NaN and infinity keep their IEEE
+# meaning so the health check still sees a blow-up. Same binary and inputs give the
+# same bits.
+PAIR_MATH = {"nsz", "arcp", "contract", "reassoc"}
+
 
 @njit(cache=True, inline="always")
 def minimum_image(d, period):
@@ -79,7 +84,8 @@ def continuity_rate(pos, vel, n_fluid, offsets, neighbours, mass, kcode, h, sigm
 
 @njit(parallel=True, cache=True)
 def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, kcode, h,
-                      sigma, support, length, height, force_x, force_y, rho0, c0, gamma, tait):
+                      sigma, support, length, height, force_x, force_y, rho0, c0, gamma, tait,
+                      inv_rho, p_over_rho2):
     """Wall pressure, density and mirrored velocity from the fluid (Adami et al. 2012, eqs 22, 27).
 
     p_w = (sum_f p_f W_wf + g . sum_f rho_f r_wf W_wf) / sum_f W_wf with g the body force
@@ -113,12 +119,14 @@ def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, k
             vel[w, 0] = 0.0
             vel[w, 1] = 0.0
         rho[w] = density_from_pressure(p[w], rho0, c0, gamma, tait)
+        inv_rho[w] = 1.0 / rho[w]
+        p_over_rho2[w] = p[w] * inv_rho[w] * inv_rho[w]
 
 
-@njit(parallel=True, cache=True)
-def accelerations(pos, vel, rho, p, n_fluid, offsets, neighbours, wall_depth, half_width,
-                  mass, kcode, h, sigma, support, length, height, nu, eta2, force_x, force_y,
-                  alpha, c0, morris_walls, beta_max, correction, moment, acc):
+@njit(parallel=True, cache=True, fastmath=PAIR_MATH)
+def accelerations(pos, vel, inv_rho, p_over_rho2, n_fluid, offsets, neighbours, wall_depth,
+                  half_width, mass, kcode, h, sigma, support, length, height, nu, eta2, force_x,
+                  force_y, alpha, c0, morris_walls, beta_max, correction, moment, acc):
     """Pressure gradient, laminar viscosity, artificial viscosity and body force.
 
     Pressure: -sum_b m (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab (thesis eq. 1.36).
@@ -130,60 +138,99 @@ def accelerations(pos, vel, rho, p, n_fluid, offsets, neighbours, wall_depth, ha
     Artificial viscosity: Monaghan 1992, thesis eq. 1.45.
     Laplacian correction: the viscous pair term is scaled by (c_a + c_b)/2 (c_a for a wall
     neighbour), where c = 1 / moment and moment_a = sum_b V_b (-r dW/dr) r^2/(r^2+eta^2) / 2
-    equals 1 for an
-    exact quadrature of the kernel (the trace of the renormalisation of Fatehi & Manzari
-    2011). ``moment`` is written for the next step; all-ones ``correction`` switches it off.
+    equals 1 for an exact quadrature of the kernel (the trace of the Laplacian
+    renormalisation of Fatehi & Manzari 2011). ``moment`` is written for the next step;
+    an all-ones ``correction`` switches the correction off.
     """
     norm = sigma / (h * h * h)
+    inv_h = 1.0 / h
     for a in prange(n_fluid):
-        ax = force_x
-        ay = force_y
+        ax = 0.0
+        ay = 0.0
         second_moment = 0.0
-        pa = p[a] / (rho[a] * rho[a])
+        xa = pos[a, 0]
+        ya = pos[a, 1]
+        ua = vel[a, 0]
+        va = vel[a, 1]
+        pa = p_over_rho2[a]
+        inv_rho_a = inv_rho[a]
+        ca = correction[a]
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
-            rx = minimum_image(pos[a, 0] - pos[b, 0], length)
-            ry = minimum_image(pos[a, 1] - pos[b, 1], height)
+            rx = minimum_image(xa - pos[b, 0], length)
+            ry = minimum_image(ya - pos[b, 1], height)
             r2 = rx * rx + ry * ry
             r = math.sqrt(r2)
-            q = r / h
+            q = r * inv_h
             if q >= support or r == 0.0:
                 continue
             dwdr = norm * shape_derivative(kcode, q)
-            second_moment -= mass / rho[b] * r * dwdr * r2 / (r2 + eta2)
+            smoothed = r * dwdr / (r2 + eta2)  # r_ab . grad W / (r^2 + eta^2)
+            second_moment -= inv_rho[b] * smoothed * r2
             if b < n_fluid:
-                scale = 0.5 * (correction[a] + correction[b])
+                scale = 0.5 * (ca + correction[b])
+                vx = ua - vel[b, 0]
+                vy = va - vel[b, 1]
             else:
-                scale = correction[a]
-            if b < n_fluid or not morris_walls:
-                vx = vel[a, 0] - vel[b, 0]
-                vy = vel[a, 1] - vel[b, 1]
-            else:
-                depth_a = (half_width - pos[a, 1]) if pos[b, 1] > 0.0 else (pos[a, 1] + half_width)
-                beta = min(beta_max, 1.0 + wall_depth[b - n_fluid] / max(depth_a, 1e-300))
-                vx = beta * vel[a, 0]
-                vy = beta * vel[a, 1]
-            pressure = -mass * (pa + p[b] / (rho[b] * rho[b])) * dwdr / r
-            viscous = scale * mass * nu * (rho[a] + rho[b]) / (rho[a] * rho[b]) * r * dwdr \
-                / (r2 + eta2)
+                scale = ca
+                if morris_walls:
+                    depth_a = (half_width - ya) if pos[b, 1] > 0.0 else (ya + half_width)
+                    beta = min(beta_max, 1.0 + wall_depth[b - n_fluid] / max(depth_a, 1e-300))
+                    vx = beta * ua
+                    vy = beta * va
+                else:
+                    vx = ua - vel[b, 0]
+                    vy = va - vel[b, 1]
+            pressure = -(pa + p_over_rho2[b]) * dwdr / r
+            viscous = scale * nu * (inv_rho_a + inv_rho[b]) * smoothed
             ax += pressure * rx + viscous * vx
             ay += pressure * ry + viscous * vy
             if alpha > 0.0:
                 vr = vx * rx + vy * ry
                 if vr < 0.0:
                     mu_ab = h * vr / (r2 + 0.01 * h * h)
-                    pi_ab = -alpha * c0 * mu_ab / (0.5 * (rho[a] + rho[b]))
-                    ax -= mass * pi_ab * dwdr * rx / r
-                    ay -= mass * pi_ab * dwdr * ry / r
-        acc[a, 0] = ax
-        acc[a, 1] = ay
-        moment[a] = 0.5 * second_moment
+                    pi_ab = -alpha * c0 * mu_ab * 2.0 / (1.0 / inv_rho_a + 1.0 / inv_rho[b])
+                    ax -= pi_ab * dwdr * rx / r
+                    ay -= pi_ab * dwdr * ry / r
+        acc[a, 0] = force_x + mass * ax
+        acc[a, 1] = force_y + mass * ay
+        moment[a] = 0.5 * mass * second_moment
 
 
 @njit(parallel=True, cache=True)
-def equation_of_state(rho, n_fluid, rho0, c0, gamma, tait, p):
+def equation_of_state(rho, n_fluid, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2):
     for a in prange(n_fluid):
         p[a] = pressure_from_density(rho[a], rho0, c0, gamma, tait)
+        inv_rho[a] = 1.0 / rho[a]
+        p_over_rho2[a] = p[a] * inv_rho[a] * inv_rho[a]
+
+
+@njit(cache=True)
+def kick(vel, acc, n_fluid, half_dt):
+    for a in range(n_fluid):
+        vel[a, 0] += half_dt * acc[a, 0]
+        vel[a, 1] += half_dt * acc[a, 1]
+
+
+@njit(cache=True)
+def kick_drift(pos, vel, acc, n_fluid, dt, length, height, half_width, reference):
+    """Half kick, full drift and periodic wrap; returns the largest displacement since
+    ``reference`` (the positions at the last neighbour-list build)."""
+    largest = 0.0
+    for a in range(n_fluid):
+        vel[a, 0] += 0.5 * dt * acc[a, 0]
+        vel[a, 1] += 0.5 * dt * acc[a, 1]
+        x = pos[a, 0] + dt * vel[a, 0]
+        y = pos[a, 1] + dt * vel[a, 1]
+        x -= length * math.floor(x / length)
+        if height > 0.0:
+            y = (y + half_width) - height * math.floor((y + half_width) / height) - half_width
+        pos[a, 0] = x
+        pos[a, 1] = y
+        dx = minimum_image(x - reference[a, 0], length)
+        dy = minimum_image(y - reference[a, 1], height)
+        largest = max(largest, dx * dx + dy * dy)
+    return math.sqrt(largest)
 
 
 @njit(cache=True)

@@ -56,33 +56,24 @@ class System:
     rebuilds: int = 0
     correction: np.ndarray | None = None  # 1 / moment of the previous force pass
     moment: np.ndarray | None = None
+    inv_rho: np.ndarray | None = None
+    p_over_rho2: np.ndarray | None = None
 
     def __post_init__(self):
         self.correction = np.ones(self.n_total)
         self.moment = np.ones(self.n_total)
+        self.inv_rho = 1.0 / self.rho
+        self.p_over_rho2 = np.zeros(self.n_total)
 
     @property
     def n_total(self) -> int:
         return len(self.rho)
 
-    def update_neighbours(self, force=False):
-        if not force and self.nlist is not None:
-            moved = neighbours.max_displacement(self.pos, self.nlist.reference, self.n_fluid,
-                                                self.length, self.height)
-            if moved < 0.5 * self.skin:
-                return
+    def update_neighbours(self):
+        """Build the Verlet list (kick_drift tells when particles moved half the skin)."""
         self.nlist = neighbours.build(self.pos, self.n_fluid, self.support * self.h + self.skin,
                                       self.length, self.height)
         self.rebuilds += 1
-
-    def wrap(self):
-        x = self.pos[: self.n_fluid, 0]
-        np.mod(x, self.length, out=x)
-        if self.height > 0:
-            y = self.pos[: self.n_fluid, 1]
-            y += self.half_width
-            np.mod(y, self.height, out=y)
-            y -= self.half_width
 
     def compute_forces(self):
         """Density (summation), pressure, wall extrapolation and accelerations at the current state."""
@@ -92,14 +83,15 @@ class System:
             equations.summation_density(self.pos, self.n_fluid, nl.offsets, nl.neighbours,
                                         self.mass, *common, self.rho)
         equations.equation_of_state(self.rho, self.n_fluid, self.rho0, self.c0, self.gamma,
-                                    self.tait, self.p)
+                                    self.tait, self.p, self.inv_rho, self.p_over_rho2)
         if self.n_total > self.n_fluid:
             equations.extrapolate_walls(self.pos, self.vel, self.rho, self.p, self.n_fluid,
                                         self.n_total, nl.offsets, nl.neighbours, *common,
                                         self.force, 0.0, self.rho0, self.c0, self.gamma,
-                                        self.tait)
-        equations.accelerations(self.pos, self.vel, self.rho, self.p, self.n_fluid, nl.offsets,
-                                nl.neighbours, self.wall_depth, self.half_width, self.mass,
+                                        self.tait, self.inv_rho, self.p_over_rho2)
+        equations.accelerations(self.pos, self.vel, self.inv_rho, self.p_over_rho2, self.n_fluid,
+                                nl.offsets, nl.neighbours, self.wall_depth, self.half_width,
+                                self.mass,
                                 *common, self.nu, self.eta2, self.force, 0.0, self.alpha,
                                 self.c0, self.morris_walls, WALL_BETA_MAX, self.correction,
                                 self.moment, self.acc)
@@ -109,10 +101,10 @@ class System:
     def step(self, dt):
         """One kick-drift-kick step; forces use the half-step velocity."""
         n = self.n_fluid
-        self.vel[:n] += 0.5 * dt * self.acc[:n]
-        self.pos[:n] += dt * self.vel[:n]
-        self.wrap()
-        self.update_neighbours()
+        moved = equations.kick_drift(self.pos, self.vel, self.acc, n, dt, self.length,
+                                     self.height, self.half_width, self.nlist.reference)
+        if moved >= 0.5 * self.skin:
+            self.update_neighbours()
         if not self.summation:
             nl = self.nlist
             equations.continuity_rate(self.pos, self.vel, n, nl.offsets, nl.neighbours,
@@ -120,7 +112,7 @@ class System:
                                       self.length, self.height, self.drho)
             self.rho[:n] += dt * self.drho[:n]
         self.compute_forces()
-        self.vel[:n] += 0.5 * dt * self.acc[:n]
+        equations.kick(self.vel, self.acc, n, 0.5 * dt)
 
     def health(self):
         return equations.health(self.pos, self.vel, self.rho, self.n_fluid, self.rho0,

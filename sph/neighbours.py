@@ -9,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from scipy.spatial import cKDTree
 
 
@@ -54,17 +53,3 @@ def build(position: np.ndarray, n_fluid: int, radius: float, length: float, heig
     offsets = np.zeros(len(position) + 1, dtype=np.int64)
     np.cumsum(counts, out=offsets[1:])
     return NeighbourList(offsets, target.astype(np.int32), radius, position.copy())
-
-
-@njit(cache=True)
-def max_displacement(position, reference, n_fluid, length, height):
-    """Largest fluid displacement since the list was built (minimum image)."""
-    largest = 0.0
-    for a in range(n_fluid):
-        dx = position[a, 0] - reference[a, 0]
-        dx -= length * round(dx / length)
-        dy = position[a, 1] - reference[a, 1]
-        if height > 0.0:
-            dy -= height * round(dy / height)
-        largest = max(largest, dx * dx + dy * dy)
-    return largest ** 0.5

@@ -67,7 +67,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
     numba.set_num_threads(min(p["threads"], numba.config.NUMBA_NUM_THREADS))
     started = clock.perf_counter()
     system, scene = build_system(info)
-    system.update_neighbours(force=True)
+    system.update_neighbours()
     summation = system.summation
     system.summation = True  # every method starts from the kernel-summed density
     system.compute_forces()
