@@ -38,7 +38,7 @@ def in_workflow(path):
 # Editing the solver reruns the simulations: its sources are inputs of every
 # simulation job.  The pipeline-side modules (plotting, study tables, report,
 # resource estimates) do not change results and are left out.
-PIPELINE_MODULES = {"plotting.py", "study.py", "report.py", "resources.py"}
+PIPELINE_MODULES = {"plotting.py", "study.py", "report.py", "resources.py", "analysis.py"}
 SPH_PACKAGE = Path(importlib.util.find_spec("sph").submodule_search_locations[0])
 SOLVER_SOURCES = sorted(
     str(p) for p in SPH_PACKAGE.glob("*.py") if p.name not in PIPELINE_MODULES

@@ -1,0 +1,134 @@
+# Extended config: the thesis study plus the speed/accuracy, stability and
+# lean-scene studies (issue 4). Run with
+#
+#   snakemake --cores 2 --configfile config/extended.yaml
+#
+# (a --configfile replaces config/config.yaml, so the thesis study is repeated
+# here). Analysis pages: results/report/{tradeoff,extremes,lean}/analysis.html,
+# summarised in the landing page's "Speed against accuracy" section; the rules
+# are workflow/rules/analysis.smk, the logic sph/analysis.py.
+#
+# Study names are the analysis's convention: `tradeoff`; every study named
+# `extremes_*` is one axis of the stability map (grid = kernel x that axis,
+# everything else at the default: 20 particles across, shortest segment,
+# steady state); `lean_length` and `lean_fixed_h` (compared with `thesis`).
+# Write floats with a dot (1.0e-3): YAML reads 1e-3 as text.
+thesis_reference: config/thesis_reference.yaml
+
+studies:
+  thesis:
+    description: "The thesis's Tables 5 and 6: two kernels x three resolutions x two diameters"
+    grid:
+      kernel: [gaussian, quadratic]
+      particles: [900, 2500, 6400]
+      diameter: [1.0e-3, 2.0e-3]
+    fixed:
+      t_end: 0.6
+      output_interval: 0.01
+      length_ratio: 3
+    threads: 1
+    compare_with_thesis: true
+    case_notebooks: true
+
+  tradeoff:
+    description: "Speed against accuracy: five kernels x four resolutions, shortest segment, to steady state (nu t / D^2 = 0.5)"
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      particles_across: [10, 20, 40, 80]
+    fixed: &steady
+      length_ratio: 0
+      t_end: 0.5
+      output_interval: 0.01
+    case_notebooks: false
+
+  # ---- stability map: one axis at a time around the default (20 across) ----
+  extremes_dt:
+    description: "Stability: time step factor (dt / the stable estimate)"
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      dt_factor: [0.5, 1.0, 2.0, 4.0, 6.0, 8.0]
+    fixed: &centre
+      particles_across: 20
+      length_ratio: 0
+      t_end: 0.5
+      output_interval: 0.05
+    case_notebooks: false
+  extremes_h:
+    description: "Stability: smoothing length / spacing"
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      h_over_dx: [0.6, 0.8, 1.0, 1.5, 2.0, 2.5]
+    fixed: *centre
+    case_notebooks: false
+  extremes_c:
+    description: "Stability: artificial sound speed c0 / v0"
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      sound_speed_factor: [0.1, 1.0, 3.0, 10.0, 30.0]
+    fixed: *centre
+    case_notebooks: false
+  extremes_re:
+    description: "Stability: Reynolds number v0 D / nu = 0.0125, 1, 12.5, 100 (v0 = Re nu / D)"
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      v0: [1.25e-5, 1.0e-3, 1.25e-2, 0.1]
+    fixed: *centre
+    case_notebooks: false
+  extremes_coarse:
+    description: "Stability: coarsest resolution, 5 particles across"
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      particles_across: [5]
+    fixed:
+      length_ratio: 0
+      t_end: 0.5
+      output_interval: 0.05
+    case_notebooks: false
+  extremes_fine:
+    description: "Stability: finest resolution, 160 particles across; t_end 0.1 s (nu t / D^2 = 0.1, start-up, not steady) to bound the cost (~25x the steps of 20 across per unit time)"
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      particles_across: [160]
+    fixed:
+      length_ratio: 0
+      t_end: 0.1
+      output_interval: 0.01
+    case_notebooks: false
+  extremes_layout:
+    description: "Stability: initial layout (isotropic lattice or the thesis's random one)"
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      layout: [lattice, random]
+    fixed: *centre
+    case_notebooks: false
+  extremes_jitter:
+    description: "Stability: random displacement of the lattice, fraction of the spacing"
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      jitter: [0.0, 0.05, 0.1, 0.2]
+    fixed: *centre
+    case_notebooks: false
+
+  # ---- lean scenes ----
+  lean_length:
+    description: "Lean: the thesis's 3-diameter segment against the shortest periodic segment the support allows"
+    grid:
+      kernel: [gaussian, quintic, wendland]
+      particles_across: [20, 40]
+      length_ratio: [0, 3]
+    fixed:
+      t_end: 0.5
+      output_interval: 0.01
+    case_notebooks: false
+  lean_fixed_h:
+    description: "Lean: the thesis grid with the thesis's fixed smoothing length h = 1.73e-4 m (compare with study thesis, h proportional to the spacing)"
+    grid:
+      kernel: [gaussian, quadratic]
+      particles: [900, 2500, 6400]
+      diameter: [1.0e-3, 2.0e-3]
+    fixed:
+      smoothing_length: 1.73e-4
+      t_end: 0.6
+      output_interval: 0.01
+      length_ratio: 3
+    case_notebooks: false
