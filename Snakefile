@@ -12,11 +12,17 @@ from snakemake.utils import min_version
 min_version("9.0")
 
 
+from pathlib import Path
+
 # A --configfile replaces the default config instead of being merged into it
-# (Snakemake would otherwise add its studies to the thesis study).
+# (Snakemake would otherwise add its studies to the thesis study).  The
+# default is config/config.yaml of the working directory, else of this repo.
+DEFAULT_CONFIG = Path("config/config.yaml")
+if not DEFAULT_CONFIG.exists():
+    DEFAULT_CONFIG = Path(workflow.basedir) / DEFAULT_CONFIG
 if not workflow.config_settings.configfiles:
 
-    configfile: "config/config.yaml"
+    configfile: DEFAULT_CONFIG
 
 
 report: "workflow/report/workflow.rst"

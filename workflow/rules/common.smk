@@ -35,14 +35,17 @@ def in_workflow(path):
     return str(path if path.is_absolute() or path.exists() else BASEDIR / path)
 
 
-# Editing the solver reruns the simulations: its sources are inputs of every
-# simulation job.  The pipeline-side modules (plotting, study tables, report,
-# resource estimates) do not change results and are left out.
+# Editing the solver reruns the simulations: a digest of the solver's sources
+# is a parameter of every simulation job (Snakemake reruns a job whose params
+# changed).  Content, not modification time, so a checkout or touch does not
+# rerun anything.  The pipeline-side modules (plotting, study tables, report,
+# resource requests) do not change results and are left out.
 PIPELINE_MODULES = {"plotting.py", "study.py", "report.py", "resources.py", "analysis.py"}
 SPH_PACKAGE = Path(importlib.util.find_spec("sph").submodule_search_locations[0])
-SOLVER_SOURCES = sorted(
-    str(p) for p in SPH_PACKAGE.glob("*.py") if p.name not in PIPELINE_MODULES
+SOLVER_DIGEST = study_lib.source_digest(
+    p for p in SPH_PACKAGE.glob("*.py") if p.name not in PIPELINE_MODULES
 )
+
 
 try:  # per-case memory and wall time for a batch scheduler
     from sph.resources import estimate_resources

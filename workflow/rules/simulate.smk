@@ -2,12 +2,11 @@
 
 
 rule simulate_case:
-    input:
-        solver_sources=SOLVER_SOURCES,
     output:
         case="results/{study}/cases/{case}.nc",
     params:
         sph_parameters=case_params,
+        solver_digest=SOLVER_DIGEST,
     log:
         "results/{study}/logs/simulate/{case}.log",
     benchmark:
