@@ -66,7 +66,10 @@ class Parameter:
                 raise ParameterError(self.name, value, self.allowed())
             return value
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ParameterError(self.name, value, self.allowed())
+            allowed = self.allowed()
+            if isinstance(value, str) and _looks_numeric(value):
+                allowed += " (YAML reads 1e-4 without a dot as text: write 1.0e-4)"
+            raise ParameterError(self.name, value, allowed)
         if self.kind is int:
             if isinstance(value, float) and not value.is_integer():
                 raise ParameterError(self.name, value, self.allowed())
@@ -81,6 +84,14 @@ class Parameter:
         if self.maximum is not None and value > self.maximum:
             raise ParameterError(self.name, value, self.allowed())
         return value
+
+
+def _looks_numeric(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 _P = Parameter

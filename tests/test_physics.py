@@ -89,3 +89,27 @@ def test_continuity_density_agrees_with_summation():
     continuity = sph.run(dict(base, density_method="continuity"))
     assert continuity.attrs["status"] == "completed"
     assert float(continuity.error_l2[-1]) < 1.05 * float(summed.error_l2[-1])
+
+
+def thesis_cells():
+    import yaml
+    from pathlib import Path
+
+    reference = yaml.safe_load((Path(__file__).parents[1] / "config/thesis_reference.yaml").read_text())
+    for table in reference["tables"]:
+        for row in table["rows"]:
+            for kernel in reference["kernels"]:
+                yield kernel, row["particles"], table["diameter"], row[kernel]
+
+
+CHEAP_THESIS_CELLS = [c for c in thesis_cells() if c[1] <= 2500 and c[2] == 2e-3]
+
+
+@pytest.mark.parametrize("kernel,particles,diameter,published", CHEAP_THESIS_CELLS)
+def test_thesis_cells_are_beaten(kernel, particles, diameter, published):
+    """The cheap cells of Tables 5/6, in the thesis's own metric, final and time-averaged."""
+    ds = sph.run(dict(kernel=kernel, particles=particles, diameter=diameter, t_end=0.6,
+                      output_interval=0.01, length_ratio=3))
+    assert ds.attrs["status"] == "completed"
+    ours = 100 * ds.error_thesis.values
+    assert ours[-1] < published and ours.mean() < published, (ours[-1], ours.mean(), published)
