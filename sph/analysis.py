@@ -1,0 +1,647 @@
+"""Analysis of the speed/accuracy, stability and lean-scene studies.
+
+Pure functions on the per-study case tables that ``sph.study.aggregate``
+writes (``results/{study}/tables/cases.csv``: one row per case with
+``status``, ``error_l2_final``, ``wall_seconds``, ``steps``,
+``fluid_particles``, ``pair_interactions_per_step``, every sph parameter ...),
+plus the figures and the plain-language summary sentences the notebooks
+``notebooks/{tradeoff,extremes,lean}.ipynb`` and the landing page show.
+
+Nothing here runs the solver; every number in a sentence comes from the table
+handed in (no hard-coded results).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+#: Error targets of the recommendation table (relative L2 error, as fractions).
+TARGETS = (0.05, 0.01, 1e-3, 1e-4)
+#: A completed run with final relative L2 error below this is "accurate".
+ACCURATE = 0.01
+#: Classification labels, from good to bad (the order of the map's colours).
+CLASSES = ("accurate", "inaccurate", "diverged")
+CLASS_COLOURS = {"accurate": "#4daf4a", "inaccurate": "#ffbf00", "diverged": "#e41a1c"}
+KERNELS = ("gaussian", "quadratic", "cubic", "quintic", "wendland")
+#: The default of each swept axis of the extremes study (the centre of the sweep).
+AXIS_DEFAULTS = {"dt_factor": 1.0, "h_over_dx": None, "sound_speed_factor": 10.0,
+                 "reynolds": 0.0125, "particles_across": 20, "layout": "lattice"}
+
+
+def _numeric(series: pd.Series) -> pd.Series:
+    return pd.to_numeric(series, errors="coerce")
+
+
+def percent(value: float, digits: int = 2) -> str:
+    """``0.0035 -> '0.35 %'`` with a sensible number of significant digits."""
+    if value is None or not np.isfinite(value):
+        return "n/a"
+    return f"{100 * value:.{digits}g} %"
+
+
+# --------------------------------------------------------------------------- cost / accuracy
+def usable(cases: pd.DataFrame, error: str = "error_l2_final",
+           cost: str = "wall_seconds") -> pd.DataFrame:
+    """Completed cases with a finite, positive error and cost."""
+    table = cases.copy()
+    ok = (table["status"] == "completed") & np.isfinite(_numeric(table[error])) & \
+        np.isfinite(_numeric(table[cost])) & (_numeric(table[error]) > 0)
+    return table[ok]
+
+
+def pareto_front(cases: pd.DataFrame, cost: str = "wall_seconds",
+                 error: str = "error_l2_final") -> pd.Series:
+    """Boolean Series (index of ``cases``): True where no other usable case is
+    at least as cheap *and* at least as accurate while strictly better in one
+    of the two. Unusable (diverged, NaN) cases are never on the front."""
+    front = pd.Series(False, index=cases.index)
+    table = usable(cases, error, cost)
+    costs, errors = _numeric(table[cost]).to_numpy(), _numeric(table[error]).to_numpy()
+    for i, index in enumerate(table.index):
+        dominated = (costs <= costs[i]) & (errors <= errors[i]) & \
+            ((costs < costs[i]) | (errors < errors[i]))
+        front[index] = not dominated.any()
+    return front
+
+
+def loglog_fit(x: Sequence[float], y: Sequence[float]) -> dict[str, float]:
+    """Least-squares fit of log y = intercept + slope log x: slope, intercept,
+    standard error of the slope, r^2 and the number of points."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    keep = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
+    lx, ly = np.log(x[keep]), np.log(y[keep])
+    n = int(keep.sum())
+    if n < 2 or np.ptp(lx) == 0:
+        return dict(slope=math.nan, intercept=math.nan, slope_stderr=math.nan, r2=math.nan,
+                    points=n)
+    slope, intercept = np.polyfit(lx, ly, 1)
+    residual = ly - (intercept + slope * lx)
+    ss_res, ss_tot = float((residual ** 2).sum()), float(((ly - ly.mean()) ** 2).sum())
+    stderr = math.sqrt(ss_res / (n - 2) / ((lx - lx.mean()) ** 2).sum()) if n > 2 else math.nan
+    return dict(slope=float(slope), intercept=float(intercept), slope_stderr=stderr,
+                r2=1 - ss_res / ss_tot if ss_tot > 0 else 1.0, points=n)
+
+
+def convergence_orders(cases: pd.DataFrame, resolution: str = "particles_across",
+                       error: str = "error_l2_final", by: str = "kernel") -> pd.DataFrame:
+    """Observed order of convergence per kernel: minus the least-squares slope
+    of log(error) against log(resolution) over the kernel's usable cases."""
+    rows = []
+    table = usable(cases, error)
+    for key, group in table.groupby(by, sort=False):
+        fit = loglog_fit(_numeric(group[resolution]), _numeric(group[error]))
+        rows.append({by: key, "order": -fit["slope"], "order_stderr": fit["slope_stderr"],
+                     "r2": fit["r2"], "points": fit["points"],
+                     "error_constant": math.exp(fit["intercept"])
+                     if np.isfinite(fit["intercept"]) else math.nan,
+                     "resolutions": ", ".join(str(int(v)) for v in
+                                              sorted(_numeric(group[resolution])))})
+    return pd.DataFrame(rows)
+
+
+def cost_per_step(cases: pd.DataFrame) -> pd.DataFrame:
+    """Cases with ``seconds_per_step`` and ``pairs_per_second`` added."""
+    table = cases[cases["status"] == "completed"].copy()
+    steps = _numeric(table["steps"]).replace(0, np.nan)
+    table["seconds_per_step"] = _numeric(table["wall_seconds"]) / steps
+    if "pair_interactions_per_step" in table:
+        table["pairs_per_second"] = _numeric(table["pair_interactions_per_step"]) / \
+            table["seconds_per_step"]
+    return table
+
+
+def cost_scaling(cases: pd.DataFrame, x: str = "fluid_particles",
+                 y: str = "seconds_per_step") -> dict[str, float]:
+    """Log-log slope of the cost per step against the particle count (1 = linear)."""
+    table = cost_per_step(cases)
+    return loglog_fit(_numeric(table[x]), _numeric(table[y]))
+
+
+def recommendation(cases: pd.DataFrame, targets: Iterable[float] = TARGETS,
+                   cost: str = "wall_seconds", error: str = "error_l2_final",
+                   settings: Sequence[str] = ("kernel", "particles_across")) -> pd.DataFrame:
+    """For each target error, the cheapest usable case whose error is at or
+    below it: target, setting, its error and cost; "not reached" when none."""
+    table = usable(cases, error, cost)
+    rows = []
+    for target in targets:
+        hits = table[_numeric(table[error]) <= target]
+        row: dict = {"target": target, "target_text": percent(target, 3)}
+        if len(hits):
+            best = hits.loc[_numeric(hits[cost]).idxmin()]
+            row.update({key: best[key] for key in settings if key in best})
+            row.update(case=best["case"], error=float(best[error]), cost=float(best[cost]),
+                       reached=True, setting=", ".join(f"{k} {best[k]}" for k in settings
+                                                       if k in best))
+        else:
+            row.update({key: None for key in settings}, case=None, error=math.nan,
+                       cost=math.nan, reached=False, setting="not reached")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+# --------------------------------------------------------------------------- stability
+def classify(cases: pd.DataFrame, error: str = "error_l2_final",
+             threshold: float = ACCURATE) -> pd.Series:
+    """"accurate" (completed, error < threshold), "inaccurate" (completed, larger
+    or non-finite error) or "diverged" (diverged or failed)."""
+    errors = _numeric(cases[error])
+    completed = cases["status"] == "completed"
+    labels = np.where(~completed, "diverged",
+                      np.where(errors < threshold, "accurate", "inaccurate"))
+    return pd.Series(labels, index=cases.index, name="class")
+
+
+def axis_value_text(value) -> str:
+    if isinstance(value, (float, np.floating)):
+        return f"{value:g}"
+    return str(value)
+
+
+def stability_table(studies: Mapping[str, pd.DataFrame], axes: Mapping[str, str],
+                    error: str = "error_l2_final", threshold: float = ACCURATE) -> pd.DataFrame:
+    """One row per extremes case from several one-axis studies.
+
+    ``studies``: study name -> its case table; ``axes``: study name -> the
+    column that study sweeps (e.g. ``dt_factor``; ``reynolds`` for a sweep of
+    v0). Columns: study, axis, value, value_text, kernel, class, error, status,
+    divergence_reason, divergence_time, t_end, wall_seconds, case."""
+    rows = []
+    for name, cases in studies.items():
+        axis = axes[name]
+        classes = classify(cases, error, threshold)
+        for index, case in cases.iterrows():
+            value = case[axis]
+            rows.append(dict(study=name, axis=axis, value=value,
+                             value_text=axis_value_text(value), kernel=case["kernel"],
+                             **{"class": classes[index]}, error=_numeric(pd.Series([case[error]]))[0],
+                             status=case["status"],
+                             divergence_reason=case.get("divergence_reason", ""),
+                             divergence_time=case.get("divergence_time", math.nan),
+                             t_end=case.get("t_end", math.nan),
+                             wall_seconds=case.get("wall_seconds", math.nan),
+                             case=case["case"]))
+    table = pd.DataFrame(rows)
+    if len(table):
+        table["divergence_reason"] = ["" if pd.isna(v) else str(v)
+                                      for v in table["divergence_reason"]]
+    return table
+
+
+def _sort_values(values: Iterable) -> list:
+    values = list(dict.fromkeys(values))
+    try:
+        return sorted(values, key=float)
+    except (TypeError, ValueError):
+        return values
+
+
+def stable_ranges(table: pd.DataFrame, wanted: str = "accurate") -> pd.DataFrame:
+    """Per kernel and axis: the swept values classified ``wanted`` (and the
+    not-diverged ones), the contiguous range around the default and the
+    values outside it. Works on the output of :func:`stability_table`."""
+    rows = []
+    for (kernel, axis), group in table.groupby(["kernel", "axis"], sort=False):
+        values = _sort_values(group["value"])
+        by_value = {v: group[group["value"] == v]["class"].iloc[0] for v in values}
+        good = [v for v in values if by_value[v] == wanted]
+        stable = [v for v in values if by_value[v] != "diverged"]
+        rows.append(dict(kernel=kernel, axis=axis,
+                         swept=", ".join(axis_value_text(v) for v in values),
+                         accurate=", ".join(axis_value_text(v) for v in good) or "none",
+                         stable=", ".join(axis_value_text(v) for v in stable) or "none",
+                         diverged=", ".join(axis_value_text(v) for v in values
+                                            if by_value[v] == "diverged") or "none",
+                         accurate_range=_range_text(values, good),
+                         stable_range=_range_text(values, stable)))
+    return pd.DataFrame(rows)
+
+
+def _range_text(values: list, subset: list) -> str:
+    if not subset:
+        return "none"
+    if len(subset) == len(values):
+        return "all swept"
+    try:
+        return f"{axis_value_text(min(subset, key=float))} to {axis_value_text(max(subset, key=float))}" \
+            if len(subset) > 1 else axis_value_text(subset[0])
+    except (TypeError, ValueError):
+        return ", ".join(map(axis_value_text, subset))
+
+
+def stability_counts(table: pd.DataFrame) -> pd.DataFrame:
+    """Kernel x class count table."""
+    counts = table.groupby(["kernel", "class"]).size().unstack(fill_value=0)
+    return counts.reindex(columns=list(CLASSES), fill_value=0)
+
+
+# --------------------------------------------------------------------------- lean scenes
+def length_comparison(cases: pd.DataFrame, error: str = "error_l2_final",
+                      keys: Sequence[str] = ("kernel", "particles_across")) -> pd.DataFrame:
+    """Pairs the longest and the shortest periodic segment of each (kernel,
+    resolution): both errors, their relative difference, the cost ratio and the
+    particle (segment length) ratio."""
+    table = cases.copy()
+    table["segment_length"] = _numeric(table["segment_length"])
+    rows = []
+    for key, group in table.groupby(list(keys), sort=False):
+        if len(group) < 2:
+            continue
+        long, short = group.loc[group["segment_length"].idxmax()], \
+            group.loc[group["segment_length"].idxmin()]
+        e_long, e_short = float(long[error]), float(short[error])
+        rows.append({**dict(zip(keys, key if isinstance(key, tuple) else (key,))),
+                     "status_long": long["status"], "status_short": short["status"],
+                     "error_long": e_long, "error_short": e_short,
+                     "error_relative_difference": abs(e_short - e_long) / e_long,
+                     "length_ratio": float(long["segment_length"] / short["segment_length"]),
+                     "particle_ratio": float(long["fluid_particles"]) / float(short["fluid_particles"]),
+                     "seconds_long": float(long["wall_seconds"]),
+                     "seconds_short": float(short["wall_seconds"]),
+                     "cost_ratio": float(long["wall_seconds"]) / float(short["wall_seconds"])})
+    return pd.DataFrame(rows)
+
+
+def smoothing_label(cases: pd.DataFrame, fixed_h: float) -> pd.Series:
+    """"fixed h" where the case's h equals ``fixed_h`` (relative 1e-6), else
+    "h proportional to dx"."""
+    h = _numeric(cases["h"])
+    return pd.Series(np.where(np.isclose(h, fixed_h, rtol=1e-6), "fixed h",
+                              "h proportional to dx"), index=cases.index, name="smoothing")
+
+
+def scale_effect(cases: pd.DataFrame, fixed_h: float, error: str = "error_thesis_final",
+                 small: float = 1e-3, large: float = 2e-3) -> pd.DataFrame:
+    """The thesis's scale effect per (smoothing, kernel, particles): error at
+    the small diameter over the error at the large one (> 1: the smaller
+    channel is less accurate), with h/dx of both."""
+    table = cases.copy()
+    table["smoothing"] = smoothing_label(table, fixed_h)
+    table["h_over_dx_actual"] = _numeric(table["h"]) / _numeric(table["dx"])
+    rows = []
+    for (smoothing, kernel, particles), group in table.groupby(
+            ["smoothing", "kernel", "particles"], sort=False):
+        d = _numeric(group["diameter"])
+        s, l = group[np.isclose(d, small)], group[np.isclose(d, large)]
+        if not len(s) or not len(l):
+            continue
+        s, l = s.iloc[0], l.iloc[0]
+        rows.append(dict(smoothing=smoothing, kernel=kernel, particles=int(particles),
+                         error_small_d=float(s[error]), error_large_d=float(l[error]),
+                         ratio=float(s[error]) / float(l[error]),
+                         h_over_dx_small_d=float(s["h_over_dx_actual"]),
+                         h_over_dx_large_d=float(l["h_over_dx_actual"]),
+                         seconds_small_d=float(s["wall_seconds"]),
+                         seconds_large_d=float(l["wall_seconds"])))
+    return pd.DataFrame(rows)
+
+
+def snapshot_savings(case_file: str | Path) -> dict[str, float]:
+    """Measured netCDF size of a case file (particle snapshots at the first and
+    last output only) against the estimated size with a snapshot at every
+    output time: the per-snapshot bytes (particle variables, uncompressed
+    in-memory size) times the number of outputs."""
+    import xarray as xr
+
+    path = Path(case_file)
+    with xr.open_dataset(path) as ds:
+        snapshots = int(ds.sizes.get("snapshot", 0))
+        per_snapshot = sum(int(v.nbytes) for v in ds.data_vars.values()
+                           if "snapshot" in v.dims) / max(snapshots, 1)
+        outputs = int(ds.sizes.get("time", 0))
+    size = path.stat().st_size
+    all_times = size + per_snapshot * max(outputs - snapshots, 0)
+    return dict(file_bytes=float(size), snapshot_bytes=per_snapshot, snapshots=snapshots,
+                outputs=outputs, all_times_bytes=float(all_times),
+                saving_factor=all_times / size)
+
+
+def three_d_estimate(cases: pd.DataFrame) -> pd.DataFrame:
+    """Cost of the same case in 3D (a square duct of the same spacing would be
+    needed for a 3D channel; here the planar case extruded over one diameter):
+    particles x particles_across, neighbours x the ratio of a sphere's to a
+    disc's lattice count within the support radius, so cost per step x both."""
+    rows = []
+    for _, case in cases[cases["status"] == "completed"].iterrows():
+        ratio = float(case["support_radius"]) / float(case["dx"])
+        n2 = float(case["mean_neighbours"])
+        n3 = n2 * 4.0 / 3.0 * ratio  # (4/3 pi r^3) / (pi r^2), r in spacings
+        particle_factor = float(case["particles_across"])
+        rows.append(dict(case=case["case"], kernel=case["kernel"],
+                         particles_across=int(case["particles_across"]),
+                         neighbours_2d=n2, neighbours_3d=n3,
+                         particle_factor=particle_factor,
+                         cost_factor=particle_factor * n3 / n2,
+                         seconds_2d=float(case["wall_seconds"]),
+                         seconds_3d_estimate=float(case["wall_seconds"]) * particle_factor * n3 / n2))
+    return pd.DataFrame(rows)
+
+
+def energy_equation_estimate(cases: pd.DataFrame) -> dict[str, float]:
+    """Estimated extra cost of an energy equation (isothermal flow leaves it
+    out). Its rate du_i/dt = sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2)/2 v_ij.grad W_ij
+    + viscous heating needs, per pair, the v_ij.grad W_ij and the viscous
+    factor the momentum loop already computes: fused into that loop it adds
+    one accumulation (~2 multiply-adds beside the ~30 flops of a pair of the
+    momentum loop; estimate 5-10 %); as a separate pass, one more of the
+    per-step pair loops (density summation, wall extrapolation, momentum),
+    about a third of the step. Plus one state array per particle and its
+    time integration. Returns both estimates in seconds for the cases given."""
+    table = cost_per_step(cases)
+    seconds = float(_numeric(table["wall_seconds"]).sum())
+    return dict(seconds=seconds, fused_fraction=0.075, separate_pass_fraction=1 / 3,
+                fused_seconds=seconds * 0.075, separate_pass_seconds=seconds / 3)
+
+
+# --------------------------------------------------------------------------- sentences
+def tradeoff_sentence(cases: pd.DataFrame, error: str = "error_l2_final") -> str:
+    """Plain-language conclusion of the speed/accuracy study from its numbers."""
+    table = usable(cases, error)
+    if not len(table):
+        return "No case of the trade-off study completed, so there is no trade-off to report."
+    front = table[pareto_front(table, error=error)]
+    kernels = front["kernel"].value_counts()
+    best = table.loc[_numeric(table[error]).idxmin()]
+    rec = recommendation(cases, targets=(0.01,), error=error).iloc[0]
+    text = (f"The Pareto front (no case both cheaper and more accurate) holds {len(front)} of "
+            f"{len(table)} completed cases, {kernels.iloc[0]} of them with the "
+            f"{kernels.index[0]} kernel; the most accurate case, {best['kernel']} at "
+            f"{int(best['particles_across'])} particles across, reaches "
+            f"{percent(float(best[error]))} in {float(best['wall_seconds']):.2g} s")
+    if rec["reached"]:
+        text += (f", while 1 % is reached most cheaply by {rec['setting']} in "
+                 f"{rec['cost']:.2g} s.")
+    else:
+        text += ", and no case reaches 1 %."
+    return text
+
+
+def orders_sentence(orders: pd.DataFrame) -> str:
+    if not len(orders):
+        return "No kernel had two completed resolutions to fit an order of convergence."
+    lo, hi = orders.loc[orders["order"].idxmin()], orders.loc[orders["order"].idxmax()]
+    return (f"The observed orders of convergence (least-squares slopes) range from "
+            f"{lo['order']:.2f} ({lo['kernel']}) to {hi['order']:.2f} ({hi['kernel']}).")
+
+
+def stability_sentence(table: pd.DataFrame) -> str:
+    """Plain-language summary of the stability map from its numbers."""
+    if not len(table):
+        return "The stability study has no cases."
+    counts = table["class"].value_counts()
+    diverged = table[table["class"] == "diverged"]
+    parts = [f"Of {len(table)} runs, {counts.get('accurate', 0)} are accurate (< "
+             f"{percent(ACCURATE, 2)}), {counts.get('inaccurate', 0)} inaccurate and "
+             f"{counts.get('diverged', 0)} diverged"]
+    if len(diverged):
+        by_axis = diverged.groupby("axis")["value_text"].apply(
+            lambda v: ", ".join(_sort_values(v)))
+        parts.append("; divergence comes from " + "; ".join(
+            f"{axis} = {values}" for axis, values in by_axis.items()))
+    return "".join(parts) + "."
+
+
+def lean_sentence(lengths: pd.DataFrame, snapshots: Mapping[str, float] | None = None) -> str:
+    if not len(lengths):
+        return "The lean study has no segment-length pairs."
+    diff = float(lengths["error_relative_difference"].max())
+    cost = float(np.median(lengths["cost_ratio"]))
+    particles = float(np.median(lengths["particle_ratio"]))
+    text = (f"The shortest periodic segment reproduces the 3-diameter segment's error to within "
+            f"{100 * diff:.2g} % (relative) while running {cost:.2g} times faster "
+            f"(median; it has {particles:.2g} times fewer particles)")
+    if snapshots:
+        text += (f", and keeping particle snapshots at 2 of {snapshots['outputs']} output times "
+                 f"makes a case file {snapshots['saving_factor']:.2g} times smaller")
+    return text + "."
+
+
+def scale_sentence(effect: pd.DataFrame) -> str:
+    if not len(effect):
+        return "The fixed-h comparison has no diameter pairs."
+    med = effect.groupby("smoothing")["ratio"].median()
+    fixed, prop = med.get("fixed h", math.nan), med.get("h proportional to dx", math.nan)
+    verdict = ("so the thesis's larger errors at the smaller diameter come from holding h fixed"
+               if fixed > 1.2 and abs(prop - 1) < abs(fixed - 1) else
+               "so holding h fixed does not explain a scale effect on its own")
+    return (f"Error at D = 1 mm over error at D = 2 mm (median over kernels and particle counts): "
+            f"{fixed:.3g} with the thesis's fixed h, {prop:.3g} with h proportional to the "
+            f"spacing, {verdict}.")
+
+
+# --------------------------------------------------------------------------- figures
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _kernel_order(values: Iterable[str]) -> list[str]:
+    values = list(dict.fromkeys(values))
+    return [k for k in KERNELS if k in values] + [k for k in values if k not in KERNELS]
+
+
+def pareto_figure(cases: pd.DataFrame, error: str = "error_l2_final"):
+    """Error against wall time per kernel (log-log), Pareto front marked."""
+    plt = _plt()
+    table = usable(cases, error)
+    front = table[pareto_front(table, error=error)].sort_values("wall_seconds")
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for kernel in _kernel_order(table["kernel"]):
+        group = table[table["kernel"] == kernel].sort_values("wall_seconds")
+        ax.plot(group["wall_seconds"], 100 * group[error], "o-", label=kernel, alpha=0.8)
+        for _, row in group.iterrows():
+            ax.annotate(str(int(row["particles_across"])), (row["wall_seconds"], 100 * row[error]),
+                        textcoords="offset points", xytext=(3, 3), fontsize=7)
+    ax.step(front["wall_seconds"], 100 * front[error], where="post", color="k", lw=1.5,
+            label="Pareto front", zorder=0)
+    ax.scatter(front["wall_seconds"], 100 * front[error], s=120, facecolors="none",
+               edgecolors="k", zorder=3)
+    ax.set(xscale="log", yscale="log", xlabel="wall time [s]",
+           ylabel="relative L2 error at t_end [%]",
+           title="Speed against accuracy (labels: particles across)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def convergence_figure(cases: pd.DataFrame, error: str = "error_l2_final"):
+    """Error against particles across, with each kernel's least-squares fit."""
+    plt = _plt()
+    table = usable(cases, error)
+    orders = convergence_orders(table, error=error).set_index("kernel")
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for kernel in _kernel_order(table["kernel"]):
+        group = table[table["kernel"] == kernel].sort_values("particles_across")
+        n = _numeric(group["particles_across"])
+        line, = ax.plot(n, 100 * group[error], "o", alpha=0.8)
+        fit = orders.loc[kernel]
+        nn = np.geomspace(n.min(), n.max(), 20)
+        ax.plot(nn, 100 * fit["error_constant"] * nn ** (-fit["order"]), "-",
+                color=line.get_color(),
+                label=f"{kernel}: order {fit['order']:.2f} ± {fit['order_stderr']:.2f}")
+    ax.set(xscale="log", yscale="log", xlabel="particles across the diameter",
+           ylabel="relative L2 error at t_end [%]",
+           title="Convergence: error ~ C n^-order (least squares)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def cost_figure(cases: pd.DataFrame):
+    """Left: cost per step against fluid particles (with a fitted slope);
+    right: total cost against particles across."""
+    plt = _plt()
+    table = cost_per_step(cases)
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
+    for kernel in _kernel_order(table["kernel"]):
+        group = table[table["kernel"] == kernel].sort_values("fluid_particles")
+        left.plot(group["fluid_particles"], 1e3 * group["seconds_per_step"], "o-", label=kernel)
+        right.plot(group["particles_across"], group["wall_seconds"], "o-", label=kernel)
+    fit = cost_scaling(cases)
+    left.set(xscale="log", yscale="log", xlabel="fluid particles", ylabel="wall time per step [ms]",
+             title=f"Cost per step ~ N^{fit['slope']:.2f} (all kernels, least squares)")
+    right.set(xscale="log", yscale="log", xlabel="particles across",
+              ylabel="total wall time [s]", title="Total cost to t_end")
+    for ax in (left, right):
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def stability_map(table: pd.DataFrame, kernel: str):
+    """Coloured grid for one kernel: a row per axis, a cell per swept value,
+    coloured by classification, labelled with the error or the divergence."""
+    plt = _plt()
+    from matplotlib.patches import Patch
+
+    rows = table[table["kernel"] == kernel]
+    axes = list(dict.fromkeys(rows["axis"]))
+    width = max(len(set(rows[rows["axis"] == a]["value_text"])) for a in axes) if axes else 1
+    fig, ax = plt.subplots(figsize=(1.3 * width + 2.5, 0.6 * len(axes) + 1.4))
+    for i, axis in enumerate(axes):
+        part = rows[rows["axis"] == axis]
+        for j, value in enumerate(_sort_values(part["value"])):
+            case = part[part["value"] == value].iloc[0]
+            ax.add_patch(plt.Rectangle((j, i), 0.95, 0.9, color=CLASS_COLOURS[case["class"]]))
+            label = percent(case["error"], 2) if case["class"] != "diverged" else \
+                f"t={float(case['divergence_time']):.2g}s"
+            ax.text(j + 0.47, i + 0.6, axis_value_text(value), ha="center", va="center",
+                    fontsize=8, weight="bold")
+            ax.text(j + 0.47, i + 0.28, label, ha="center", va="center", fontsize=6.5)
+    ax.set_xlim(0, width)
+    ax.set_ylim(0, len(axes))
+    ax.set_yticks(np.arange(len(axes)) + 0.45, axes)
+    ax.set_xticks([])
+    ax.invert_yaxis()
+    ax.set_title(f"Stability map, {kernel} (value; error or divergence time)")
+    ax.legend(handles=[Patch(color=CLASS_COLOURS[c], label=c) for c in CLASSES],
+              loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    for side in ("top", "right", "bottom", "left"):
+        ax.spines[side].set_visible(False)
+    fig.tight_layout()
+    return fig
+
+
+def lean_figure(lengths: pd.DataFrame, effect: pd.DataFrame):
+    """Left: error with the long and short segment; right: the scale-effect
+    ratio per smoothing choice."""
+    plt = _plt()
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
+    labels = [f"{r.kernel} {int(r.particles_across)}" for r in lengths.itertuples()]
+    x = np.arange(len(lengths))
+    left.bar(x - 0.2, 100 * lengths["error_long"], 0.4, label="3 D segment")
+    left.bar(x + 0.2, 100 * lengths["error_short"], 0.4, label="shortest segment")
+    left.set_xticks(x, labels, rotation=45, ha="right", fontsize=8)
+    left.set(yscale="log", ylabel="relative L2 error [%]", title="Segment length")
+    left.legend(fontsize=8)
+    for smoothing, group in effect.groupby("smoothing"):
+        right.plot([f"{r.kernel} {r.particles}" for r in group.itertuples()], group["ratio"],
+                   "o-", label=smoothing)
+    right.axhline(1, color="k", lw=0.8)
+    right.set(ylabel="error(D=1 mm) / error(D=2 mm)", title="Thesis scale effect")
+    right.tick_params(axis="x", rotation=45, labelsize=8)
+    right.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+# --------------------------------------------------------------------------- loading / pages
+FIXED_H = 1.73e-4  # the thesis's smoothing length [m]
+
+
+def load_stability(extremes: Mapping[str, str | Path], axes: Mapping[str, str]) -> pd.DataFrame:
+    """:func:`stability_table` from the extremes studies' cases.csv files."""
+    return stability_table({name: pd.read_csv(path) for name, path in extremes.items()}, axes)
+
+
+def load_lean(lean: Mapping[str, str | Path], fixed_h: float = FIXED_H):
+    """(segment-length pairs, scale-effect table, snapshot savings) from the
+    lean studies' files (keys as workflow/rules/analysis.smk names them)."""
+    lengths = length_comparison(pd.read_csv(lean["lean_length_csv"]))
+    parts = [pd.read_csv(lean[k]) for k in ("lean_fixed_h_csv", "thesis_csv") if lean.get(k)]
+    effect = scale_effect(pd.concat(parts, ignore_index=True), fixed_h) if parts else pd.DataFrame()
+    snapshots = snapshot_savings(lean["snapshot_case"]) if lean.get("snapshot_case") else None
+    return lengths, effect, snapshots
+
+
+def recommendation_display(rec: pd.DataFrame) -> pd.DataFrame:
+    """The recommendation table as shown: target, setting, error, cost."""
+    return pd.DataFrame({
+        "target error": rec["target_text"],
+        "cheapest setting": rec["setting"],
+        "its error": [percent(e, 3) if r else "not reached" for e, r in zip(rec["error"], rec["reached"])],
+        "wall time [s]": [f"{c:.3g}" if r else "not reached" for c, r in zip(rec["cost"], rec["reached"])],
+    })
+
+
+def write_landing_section(out: str | Path, tradeoff_csv: str | Path | None = None,
+                          extremes: Mapping[str, str | Path] | None = None,
+                          axes: Mapping[str, str] | None = None,
+                          lean: Mapping[str, str | Path] | None = None,
+                          report_dir: str | Path = "results/report") -> str:
+    """The landing page's "Speed against accuracy" section (HTML fragment):
+    Pareto figure, recommendation table, stability summary, lean savings,
+    each with one sentence computed from this run's tables."""
+    from sph.report import _escape, figure_to_data_uri, table_html
+
+    plt = _plt()
+    parts = ["<h2 id='speed-accuracy'>Speed against accuracy</h2>"]
+    if tradeoff_csv:
+        cases = pd.read_csv(tradeoff_csv)
+        fig = pareto_figure(cases)
+        parts += ["<h3>Pareto front (study <code>tradeoff</code>)</h3>",
+                  f"<p>{_escape(tradeoff_sentence(cases))} "
+                  f"{_escape(orders_sentence(convergence_orders(cases)))}</p>",
+                  f"<img alt='Pareto front' src='{figure_to_data_uri(fig)}'>",
+                  "<h4>Cheapest setting per target error</h4>",
+                  table_html(recommendation_display(recommendation(cases))),
+                  "<p><a href='tradeoff/analysis.html'>Trade-off analysis page</a></p>"]
+        plt.close(fig)
+    if extremes:
+        table = load_stability(extremes, axes or {})
+        parts += ["<h3>Stability (studies <code>extremes_*</code>)</h3>",
+                  f"<p>{_escape(stability_sentence(table))}</p>",
+                  table_html(stability_counts(table).reset_index()),
+                  "<p><a href='extremes/analysis.html'>Stability maps per kernel</a></p>"]
+    if lean:
+        lengths, effect, snapshots = load_lean(lean)
+        parts += ["<h3>Lean scenes (studies <code>lean_*</code>)</h3>",
+                  f"<p>{_escape(lean_sentence(lengths, snapshots))} "
+                  f"{_escape(scale_sentence(effect))}</p>",
+                  "<p><a href='lean/analysis.html'>Lean-scene analysis page</a></p>"]
+    text = "\n".join(parts) + "\n"
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text, encoding="utf-8")
+    return text

@@ -1,0 +1,205 @@
+"""sph.analysis: Pareto front, least-squares order, recommendation, stability
+classification, lean comparisons and the pages' figures and sentences, on
+synthetic tables (pure maths) and on real short solver runs."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import sph
+from sph import analysis, study
+
+
+def synthetic(orders=None, noise=0.0, seed=0):
+    """Tradeoff-like table: error = C n^-order, cost = a n^3 (n^2 steps x n particles)."""
+    orders = orders or {"cubic": 2.0, "quintic": 3.0}
+    rng = np.random.default_rng(seed)
+    rows = []
+    for k, (kernel, order) in enumerate(orders.items()):
+        for n in (10, 20, 40, 80):
+            error = 0.5 * n ** -order * math.exp(noise * rng.standard_normal())
+            rows.append(dict(case=f"{kernel}_{n}", kernel=kernel, particles_across=n,
+                             status="completed", error_l2_final=error,
+                             wall_seconds=(1 + k) * 1e-4 * n ** 3, steps=n ** 2,
+                             fluid_particles=6 * n, pair_interactions_per_step=120 * n))
+    return pd.DataFrame(rows)
+
+
+# ---------------------------------------------------------------- pure maths
+def test_loglog_fit_recovers_a_power_law_and_its_uncertainty():
+    x = np.array([10, 20, 40, 80.0])
+    fit = analysis.loglog_fit(x, 3 * x ** -1.7)
+    assert fit["slope"] == pytest.approx(-1.7)
+    assert fit["r2"] == pytest.approx(1.0)
+    assert fit["slope_stderr"] == pytest.approx(0.0, abs=1e-12)
+    noisy = analysis.loglog_fit(x, 3 * x ** -1.7 * np.array([1.1, 0.9, 1.1, 0.9]))
+    assert noisy["slope_stderr"] > 0 and noisy["r2"] < 1
+    # non-positive and NaN points are dropped; one point left is no fit
+    assert analysis.loglog_fit([1, 2], [1, np.nan])["points"] == 1
+    assert math.isnan(analysis.loglog_fit([1, 2], [1, -1])["slope"])
+
+
+def test_convergence_orders_per_kernel():
+    orders = analysis.convergence_orders(synthetic({"a": 2.0, "b": 1.0}, noise=0.0))
+    assert dict(zip(orders["kernel"], orders["order"])) == pytest.approx({"a": 2.0, "b": 1.0})
+    assert (orders["points"] == 4).all()
+
+
+def test_convergence_ignores_diverged_cases():
+    table = synthetic({"a": 2.0})
+    table.loc[table["particles_across"] == 80, ["status", "error_l2_final"]] = ["diverged", 9.0]
+    order = analysis.convergence_orders(table).iloc[0]
+    assert order["order"] == pytest.approx(2.0) and order["points"] == 3
+
+
+def test_pareto_front_by_brute_force():
+    rng = np.random.default_rng(3)
+    table = pd.DataFrame(dict(case=[f"c{i}" for i in range(40)], status="completed",
+                              wall_seconds=rng.uniform(1, 10, 40),
+                              error_l2_final=rng.uniform(0.001, 0.1, 40)))
+    table.loc[5, "status"] = "diverged"
+    table.loc[6, "error_l2_final"] = np.nan
+    front = analysis.pareto_front(table)
+    for i, row in table.iterrows():
+        others = table.drop(i)
+        others = others[(others["status"] == "completed") & others["error_l2_final"].notna()]
+        dominated = ((others["wall_seconds"] <= row["wall_seconds"])
+                     & (others["error_l2_final"] <= row["error_l2_final"])).any()
+        expected = row["status"] == "completed" and np.isfinite(row["error_l2_final"]) and not dominated
+        assert front[i] == expected, i
+    assert front.any() and not front[5] and not front[6]
+    # the front is monotone: sorted by cost, errors strictly fall
+    on = table[front].sort_values("wall_seconds")
+    assert (np.diff(on["error_l2_final"]) < 0).all()
+
+
+def test_recommendation_picks_the_cheapest_that_reaches_each_target():
+    table = synthetic({"cubic": 2.0, "quintic": 3.0})
+    rec = analysis.recommendation(table, targets=(1e-2, 1e-4, 1e-9))
+    for _, row in rec.iterrows():
+        hits = table[table["error_l2_final"] <= row["target"]]
+        if len(hits):
+            assert row["reached"] and row["cost"] == hits["wall_seconds"].min()
+            assert row["error"] <= row["target"]
+        else:
+            assert not row["reached"] and row["setting"] == "not reached"
+    assert not rec.iloc[-1]["reached"]
+    shown = analysis.recommendation_display(rec)
+    assert shown.iloc[-1]["wall time [s]"] == "not reached"
+
+
+def test_classify_and_stability_tables():
+    cases = pd.DataFrame(dict(
+        case=list("abcdef"), kernel=["k"] * 3 + ["q"] * 3, dt_factor=[1, 4, 8, 1, 4, 8],
+        status=["completed", "completed", "diverged", "completed", "failed", "diverged"],
+        error_l2_final=[0.005, 0.02, np.nan, 0.0099, np.nan, 0.001],
+        divergence_reason=["", "", "speed", "", "boom", "density"],
+        divergence_time=[np.nan, np.nan, 0.05, np.nan, np.nan, 0.0],
+        t_end=0.5, wall_seconds=1.0))
+    assert list(analysis.classify(cases)) == ["accurate", "inaccurate", "diverged",
+                                              "accurate", "diverged", "diverged"]
+    table = analysis.stability_table({"extremes_dt": cases}, {"extremes_dt": "dt_factor"})
+    assert list(table["class"]) == list(analysis.classify(cases))
+    ranges = analysis.stable_ranges(table).set_index("kernel")
+    assert ranges.loc["k", "accurate"] == "1" and ranges.loc["k", "stable"] == "1, 4"
+    assert ranges.loc["q", "diverged"] == "4, 8"
+    counts = analysis.stability_counts(table)
+    assert counts.loc["k"].tolist() == [1, 1, 1] and counts.loc["q"].tolist() == [1, 0, 2]
+    sentence = analysis.stability_sentence(table)
+    assert "Of 6 runs, 2 are accurate" in sentence and "dt_factor = 4, 8" in sentence
+
+
+def test_length_comparison_and_scale_effect():
+    lengths = pd.DataFrame(dict(
+        case=["a", "b"], kernel="k", particles_across=20, status="completed",
+        segment_length=[3e-3, 3e-4], fluid_particles=[1200, 120],
+        wall_seconds=[5.0, 0.5], error_l2_final=[0.010, 0.0101]))
+    row = analysis.length_comparison(lengths).iloc[0]
+    assert row["error_relative_difference"] == pytest.approx(0.01)
+    assert row["cost_ratio"] == pytest.approx(10) and row["length_ratio"] == pytest.approx(10)
+    assert "10 times faster" in analysis.lean_sentence(analysis.length_comparison(lengths))
+    h = 1.73e-4
+    scale = pd.DataFrame(dict(
+        kernel="k", particles=900, diameter=[1e-3, 2e-3, 1e-3, 2e-3],
+        h=[h, h, 1e-5, 2e-5], dx=[1e-5, 2e-5, 1e-5, 2e-5],
+        error_thesis_final=[0.3, 0.1, 0.05, 0.05], wall_seconds=1.0))
+    effect = analysis.scale_effect(scale, h).set_index("smoothing")
+    assert effect.loc["fixed h", "ratio"] == pytest.approx(3.0)
+    assert effect.loc["fixed h", "h_over_dx_small_d"] == pytest.approx(17.3)
+    assert effect.loc["h proportional to dx", "ratio"] == pytest.approx(1.0)
+    assert "come from holding h fixed" in analysis.scale_sentence(effect.reset_index())
+
+
+def test_sentences_follow_the_numbers():
+    table = synthetic({"cubic": 2.0, "quintic": 3.0})
+    best = table.loc[table["error_l2_final"].idxmin()]
+    text = analysis.tradeoff_sentence(table)
+    assert analysis.percent(best["error_l2_final"]) in text
+    worse = table.assign(error_l2_final=table["error_l2_final"] + 0.02)
+    assert "no case reaches 1 %" in analysis.tradeoff_sentence(worse)
+    assert "2.00 (cubic) to 3.00 (quintic)" in analysis.orders_sentence(
+        analysis.convergence_orders(table))
+
+
+# ---------------------------------------------------------------- real runs
+@pytest.fixture(scope="module")
+def real_cases(tmp_path_factory):
+    """Four tiny real runs aggregated as the pipeline does."""
+    out = tmp_path_factory.mktemp("cases")
+    files = {}
+    for kernel in ("cubic", "quintic"):
+        for n in (8, 16):
+            ds = sph.run(dict(kernel=kernel, particles_across=n, length_ratio=0, t_end=0.1,
+                              output_interval=0.05))
+            path = out / f"{kernel}_{n}.nc"
+            sph.io.write_dataset(ds, path)
+            files[f"kernel={kernel}_particles_across={n}"] = path
+    cases, _ = study.aggregate(files, ["kernel", "particles_across"])
+    return cases, files
+
+
+def test_real_outputs_converge_and_cost_grows(real_cases):
+    cases, _ = real_cases
+    orders = analysis.convergence_orders(cases)
+    assert (orders["order"] > 1).all(), orders  # both kernels converge, not at first order
+    per_step = analysis.cost_per_step(cases)
+    assert (per_step["seconds_per_step"] > 0).all()
+    front = analysis.pareto_front(cases)
+    assert front.any()
+    assert front[cases["error_l2_final"].idxmin()]  # the most accurate case is always on it
+
+
+def test_snapshot_savings_measured_on_a_real_file(real_cases):
+    _, files = real_cases
+    saving = analysis.snapshot_savings(next(iter(files.values())))
+    assert saving["snapshots"] == 2 and saving["outputs"] == 2
+    assert saving["saving_factor"] == pytest.approx(1.0)  # two outputs: nothing left out
+    ds = sph.run(dict(kernel="cubic", particles_across=8, length_ratio=0, t_end=0.1,
+                      output_interval=0.01))
+    assert ds.sizes["snapshot"] == 2 and ds.sizes["time"] == 10
+
+
+def test_figures_and_landing_section(real_cases, tmp_path):
+    import matplotlib.pyplot as plt
+
+    cases, files = real_cases
+    for fig in (analysis.pareto_figure(cases), analysis.convergence_figure(cases),
+                analysis.cost_figure(cases)):
+        assert fig.axes
+        plt.close(fig)
+    csv = tmp_path / "cases.csv"
+    cases.to_csv(csv, index=False)
+    dt = cases.assign(dt_factor=1.0)
+    dt_csv = tmp_path / "dt.csv"
+    dt.to_csv(dt_csv, index=False)
+    fig = analysis.stability_map(analysis.load_stability({"extremes_dt": dt_csv},
+                                                         {"extremes_dt": "dt_factor"}), "cubic")
+    plt.close(fig)
+    text = analysis.write_landing_section(tmp_path / "s.html", tradeoff_csv=csv,
+                                          extremes={"extremes_dt": dt_csv},
+                                          axes={"extremes_dt": "dt_factor"})
+    assert "Speed against accuracy" in text and "data:image/png;base64" in text
+    assert analysis.tradeoff_sentence(cases) in text.replace("&#x27;", "'")

@@ -1,0 +1,84 @@
+"""Behaviour at the edges of the stable range, as found by the extremes
+studies (config/extended.yaml): what must blow up ends `diverged` promptly
+with its reason recorded; what is just inside stays stable and accurate.
+
+Boundaries measured with the defaults (shortest segment, t_end 0.5 s =
+steady state): dt_factor 6 and 8 diverge for quintic at 12-20 particles
+across (speed bound, within ~0.25 s), dt_factor 4 is the largest stable one
+for quintic and gaussian (cubic, quadratic, wendland diverge at 4); the
+random layout exceeds the density tolerance at the first step; jitter 0.3
+too. A tiny sound speed (c0 = 0.1 v0) does *not* blow up at this Reynolds
+number (0.0125: pressure barely matters) but is an order of magnitude less
+accurate. Quintic needs 12 particles across for < 1 % (1.4 % at 10)."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import sph
+
+BASE = dict(kernel="quintic", particles_across=12, length_ratio=0, t_end=0.5,
+            output_interval=0.05)
+
+
+def run(**overrides):
+    return sph.run({**BASE, **overrides})
+
+
+def final_error(ds):
+    return float(ds["error_l2"].values[-1])
+
+
+def assert_diverged(ds, reason_word, before):
+    assert ds.attrs["status"] == "diverged"
+    assert reason_word in ds.attrs["divergence_reason"]
+    assert 0 <= float(ds.attrs["divergence_time"]) <= before
+    assert int(ds.attrs["divergence_step"]) >= 0
+    # the outputs stop at (or before) the divergence: nothing after it is reported
+    if ds.sizes["time"]:
+        assert float(ds["time"].values[-1]) <= float(ds.attrs["divergence_time"]) + 1e-12
+
+
+@pytest.mark.parametrize("kernel,across", [("quintic", 12), ("quintic", 16), ("gaussian", 12)])
+def test_dt_factor_8_diverges_promptly(kernel, across):
+    ds = run(kernel=kernel, particles_across=across, dt_factor=8.0)
+    assert_diverged(ds, "speed", before=0.3)
+
+
+@pytest.mark.parametrize("kernel", ["cubic", "wendland"])
+def test_dt_factor_4_diverges_for_the_compact_low_order_kernels(kernel):
+    ds = run(kernel=kernel, particles_across=20, dt_factor=4.0)
+    assert_diverged(ds, "speed", before=0.5)
+
+
+@pytest.mark.parametrize("layout,jitter", [("random", 0.0), ("lattice", 0.3)])
+def test_disordered_start_exceeds_the_density_tolerance_at_once(layout, jitter):
+    ds = run(layout=layout, jitter=jitter)
+    assert_diverged(ds, "density", before=1e-3)
+    assert ds.sizes["time"] == 0  # not one output interval reached
+
+
+@pytest.mark.parametrize("across,dt_factor", [(12, 1.0), (12, 2.0), (16, 1.0), (16, 2.0)])
+def test_just_inside_the_stable_range_is_stable_and_accurate(across, dt_factor):
+    ds = run(particles_across=across, dt_factor=dt_factor)
+    assert ds.attrs["status"] == "completed"
+    assert math.isnan(float(ds.attrs["divergence_time"]))
+    assert final_error(ds) < 0.01
+
+
+def test_dt_factor_4_is_still_stable_for_quintic():
+    ds = run(particles_across=16, dt_factor=4.0)
+    assert ds.attrs["status"] == "completed" and final_error(ds) < 0.01
+
+
+def test_small_jitter_stays_stable():
+    ds = run(kernel="cubic", particles_across=20, jitter=0.05)
+    assert ds.attrs["status"] == "completed" and final_error(ds) < 0.05
+
+
+def test_tiny_sound_speed_completes_but_loses_accuracy():
+    reference = final_error(run(particles_across=16))
+    tiny = run(particles_across=16, sound_speed_factor=0.1)
+    assert tiny.attrs["status"] == "completed"
+    assert final_error(tiny) > 0.05 and final_error(tiny) > 10 * reference
