@@ -157,8 +157,11 @@ def _rel(path: Path, start: Path) -> str:
 
 def render_landing_page(config: Mapping[str, Any], studies: Iterable[str],
                         results_dir: str | Path = "results",
-                        generated: datetime | None = None) -> str:
-    """The landing page HTML text."""
+                        generated: datetime | None = None,
+                        extra_sections: Iterable[str | Path] = ()) -> str:
+    """The landing page HTML text. ``extra_sections``: HTML fragment files
+    (e.g. the analysis summaries of workflow/rules/analysis.smk) inserted
+    before the per-study sections."""
     results = Path(results_dir)
     report_dir = results / "report"
     generated = generated or datetime.now(timezone.utc)
@@ -171,6 +174,7 @@ def render_landing_page(config: Mapping[str, Any], studies: Iterable[str],
     toc = "".join(f"<li><a href='#{_escape(s)}'>{_escape(s)}</a></li>" for s in studies)
     version_rows = "".join(f"<tr><td class='text'>{_escape(k)}</td><td class='text'>"
                            f"{_escape(v)}</td></tr>" for k, v in versions.items())
+    extra = "".join(Path(f).read_text(encoding="utf-8") for f in extra_sections)
     config_text = html.escape(__import__("yaml").safe_dump(dict(config), sort_keys=False))
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>SPH study results</title>
@@ -183,6 +187,7 @@ Config digest (sha256 of the canonical JSON, first 16 hex digits):
 <code>wall_seconds</code>); {job_seconds:.1f} s over all finished jobs (sum of
 Snakemake benchmark files, this page excluded).</p>
 <h2>Studies</h2><ul>{toc}</ul>
+{extra}
 {''.join(sections)}
 <h2>Software</h2><table><tbody>{version_rows}</tbody></table>
 <h2>Config</h2><pre>{config_text}</pre>
@@ -191,9 +196,10 @@ Snakemake benchmark files, this page excluded).</p>
 
 
 def write_landing_page(out: str | Path, config: Mapping[str, Any], studies: Iterable[str],
-                       results_dir: str | Path = "results") -> None:
+                       results_dir: str | Path = "results",
+                       extra_sections: Iterable[str | Path] = ()) -> None:
     """Write the landing page to ``out``."""
-    text = render_landing_page(config, studies, results_dir)
+    text = render_landing_page(config, studies, results_dir, extra_sections=extra_sections)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text, encoding="utf-8")

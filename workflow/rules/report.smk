@@ -7,6 +7,8 @@ rule landing_page:
         thesis_csv=expand("results/{study}/tables/thesis_comparison.csv", study=STUDIES),
         study_pages=expand("results/report/{study}/study.html", study=STUDIES),
         case_pages=[page for study in STUDIES for page in case_pages(study)],
+        # HTML fragments of workflow/rules/analysis.smk (none without its studies)
+        sections=lambda wc: globals().get("LANDING_SECTIONS", []),
     output:
         report("results/report/index.html", caption="../report/landing_page.rst", category="Overview"),
     params:

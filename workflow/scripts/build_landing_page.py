@@ -10,4 +10,5 @@ write_landing_page(
     config=smk.params.config,
     studies=smk.params.studies,
     results_dir="results",
+    extra_sections=getattr(smk.input, "sections", []),
 )
