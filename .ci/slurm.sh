@@ -25,12 +25,13 @@ fi
 
 limit=${SPH_SLURM_CI_TIMEOUT:-600}
 start=$(date +%s)
-timeout -s KILL "$limit" bash tests/slurm/run_slurm_test.sh
+# TERM first, so that the test's cleanup stops the daemons it started
+timeout -s TERM -k 30 "$limit" bash tests/slurm/run_slurm_test.sh
 rc=$?
 echo "slurm check: exit $rc after $(($(date +%s) - start)) s"
 case $rc in
     0) exit 0 ;;
     77) echo "slurm check SKIPPED (reason above)"; exit 0 ;;
-    137) echo "slurm check FAILED: killed after ${limit} s"; exit 1 ;;
+    124 | 137) echo "slurm check FAILED: stopped after ${limit} s"; exit 1 ;;
     *) echo "slurm check FAILED"; exit "$rc" ;;
 esac

@@ -5,12 +5,12 @@
 #
 # 1. installs Debian's slurmctld slurmd slurm-client munge if they are missing,
 #    and snakemake-executor-plugin-slurm into the project's Python if missing;
-# 2. copies the workflow (git's tracked + untracked, non-ignored files) twice into
-#    a scratch directory;
-# 3. runs the tiny study tests/slurm/tiny_config.yaml locally (--cores 2) in one
-#    copy and through `snakemake --workflow-profile workflow/profiles/slurm`
-#    (executor slurm) in the other, against a private cluster from
-#    tests/slurm/cluster.sh;
+# 2. copies the workflow (git's tracked + untracked, non-ignored files) into a
+#    scratch directory;
+# 3. runs the tiny study tests/slurm/tiny_config.yaml there locally (--cores 2),
+#    sets its results aside, and runs it again from scratch through
+#    `snakemake --workflow-profile workflow/profiles/slurm` (executor slurm)
+#    against a private cluster from tests/slurm/cluster.sh;
 # 4. checks that Slurm ran the jobs and that both runs' netCDF files carry the
 #    same data (tests/slurm/compare_outputs.py);
 # 5. stops exactly the daemons it started (by PID) and removes the scratch
@@ -20,7 +20,7 @@
 # no apt-get, packages not installable, no pipeline yet).
 # Environment: SPH_PYTHON (default: .venv/bin/python of the repo, else python3),
 # SPH_SLURM_REPO (the workflow to test; default: this repo),
-# SPH_SLURM_RUN_TIMEOUT (seconds per snakemake run, default 150).
+# SPH_SLURM_RUN_TIMEOUT (seconds per snakemake run, default 300).
 set -uo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -65,6 +65,10 @@ for f in Snakefile workflow/Snakefile; do [[ -f $repo/$f ]] && snakefile=$f && b
 [[ -n $snakefile ]] || skip "no Snakefile in $repo yet"
 
 # ------------------------------------------------------------------ scratch area
+# daemons left behind by an earlier run that was killed before its cleanup
+for stale in /tmp/sph-slurm-test.*/cluster; do
+    [[ -d $stale ]] && ls "$stale"/*.pid >/dev/null 2>&1 && bash "$here/cluster.sh" down "$stale" >/dev/null 2>&1
+done
 work=$(mktemp -d /tmp/sph-slurm-test.XXXXXX)
 chmod 755 "$work"  # munged wants every directory above its socket world-executable
 state=$work/cluster
@@ -74,11 +78,27 @@ cleanup() {
     if [[ $result == 0 && -z ${SPH_SLURM_KEEP:-} ]]; then
         rm -rf "$work"
     else
-        say "kept $work (cluster logs in $state/log, snakemake logs in */.snakemake/log)"
+        say "kept $work (cluster logs in cluster/log, snakemake output in local.log and slurm.log)"
     fi
 }
 trap cleanup EXIT
-trap 'exit 1' INT TERM
+
+# Long steps run in the background so that a TERM (say, from CI's timeout)
+# interrupts the wait at once: the step's process tree is stopped, then the
+# EXIT trap stops the daemons.
+child=""
+descendants() { local c; for c in $(ps -o pid= --ppid "$1" 2>/dev/null); do descendants "$c"; echo "$c"; done; }
+kill_tree() { local pids; pids="$(descendants "$1") $1"; kill -TERM $pids 2>/dev/null; sleep 3; kill -KILL $pids 2>/dev/null; }
+on_signal() { [[ -n $child ]] && kill_tree "$child"; exit 1; }
+trap on_signal INT TERM
+guarded() {  # guarded LOG DIR COMMAND...: run COMMAND in DIR, output to LOG
+    local log=$1 dir=$2 rc; shift 2
+    (cd "$dir" && exec timeout -s KILL "$run_timeout" "$@") >"$log" 2>&1 &
+    child=$!
+    wait "$child"; rc=$?
+    child=""
+    return "$rc"
+}
 
 copy_workflow() {  # copy the workflow as git sees it (no results, no .snakemake)
     local dest=$1
@@ -97,16 +117,20 @@ copy_workflow() {  # copy the workflow as git sees it (no results, no .snakemake
     cp -r "$here/../../workflow/profiles/slurm" "$dest/workflow/profiles/slurm"
     rm -rf "$dest/results"/*
 }
-copy_workflow "$work/local"
-copy_workflow "$work/slurm"
-run_timeout=${SPH_SLURM_RUN_TIMEOUT:-150}
+# One copy for both runs: the Slurm jobs then find numba's cache (sph/__pycache__)
+# warm from the local run instead of each compiling the solver again.
+wf=$work/workflow
+copy_workflow "$wf"
+run_timeout=${SPH_SLURM_RUN_TIMEOUT:-300}
 config=(--configfile tests/slurm/tiny_config.yaml --replace-workflow-config)
 
 # ------------------------------------------------------------------ local reference run
 say "local run of the tiny study ($snakefile)"
-(cd "$work/local" && timeout -s KILL "$run_timeout" "$py" -m snakemake -s "$snakefile" --cores 2 \
-    "${config[@]}" >"$work/local.log" 2>&1) \
+guarded "$work/local.log" "$wf" "$py" -m snakemake -s "$snakefile" --cores 2 "${config[@]}" \
     || { tail -n 40 "$work/local.log"; fail "local snakemake run failed (log: $work/local.log)"; }
+[[ -d $wf/results ]] || fail "the local run wrote no results/ directory"
+mv "$wf/results" "$work/local-results"
+mv "$wf/.snakemake" "$work/local-snakemake"  # the Slurm run starts from scratch
 
 # ------------------------------------------------------------------ cluster
 say "starting a single-node Slurm cluster in $state"
@@ -114,9 +138,6 @@ cluster_env=$(bash "$here/cluster.sh" up "$state") || fail "could not bring up S
 eval "$cluster_env"   # export SLURM_CONF=...
 up_at=$(date +%s)
 
-# Without an accounting database sacct cannot answer, so job states come from
-# squeue (the cluster keeps finished jobs for MinJobAge=300 s); status checks
-# start after 1 s instead of 40 s; there are no accounts to guess.
 # The profile asks up to 4 GB for the table and notebook jobs; on a small
 # machine the single node cannot offer that, so ask for 1 GB there.
 small=()
@@ -128,13 +149,15 @@ if [[ $node_mb =~ ^[0-9]+$ ]] && ((node_mb < 8000)); then
            study_notebook:mem_mb=1000 study_notebook:runtime=30
            landing_page:mem_mb=1000 landing_page:runtime=30)
 fi
+# Without an accounting database sacct cannot answer, so job states come from
+# squeue (the cluster keeps finished jobs for MinJobAge=300 s); status checks
+# start after 1 s instead of 40 s; there are no accounts to guess.
 say "Slurm run of the tiny study (--workflow-profile workflow/profiles/slurm)"
-(cd "$work/slurm" && timeout -s KILL "$run_timeout" "$py" -m snakemake -s "$snakefile" \
+guarded "$work/slurm.log" "$wf" "$py" -m snakemake -s "$snakefile" \
     --workflow-profile workflow/profiles/slurm "${config[@]}" \
     --slurm-status-command squeue --slurm-init-seconds-before-status-checks 1 \
     --slurm-no-account --latency-wait 5 --jobs 4 --retries 0 "${small[@]}" \
-    >"$work/slurm.log" 2>&1) \
-    || { tail -n 60 "$work/slurm.log"; for l in $(find "$work/slurm/.snakemake/slurm_logs" -name '*.log' 2>/dev/null | head -n 3); do echo "--- $l"; tail -n 20 "$l"; done
+    || { tail -n 60 "$work/slurm.log"; for l in $(find "$wf/.snakemake/slurm_logs" -name '*.log' 2>/dev/null | head -n 3); do echo "--- $l"; tail -n 20 "$l"; done
          fail "snakemake --executor slurm failed (log: $work/slurm.log)"; }
 
 # ------------------------------------------------------------------ checks
@@ -146,9 +169,7 @@ squeue --states=all -o '%.6i %.30j %.10T %.8M %.4C %.8m %.10l' | sed 's/^/    /'
 ((jobs_bad == 0)) || fail "$jobs_bad Slurm jobs did not complete"
 grep -q "submitted with SLURM jobid" "$work/slurm.log" || fail "snakemake did not submit through Slurm"
 
-results_local=$work/local/results results_slurm=$work/slurm/results
-[[ -d $results_local ]] || { results_local=$work/local; results_slurm=$work/slurm; }
-"$py" "$here/compare_outputs.py" "$results_local" "$results_slurm" \
+"$py" "$here/compare_outputs.py" "$work/local-results" "$wf/results" \
     || fail "the Slurm run's netCDF data differ from the local run's"
 
 result=0
