@@ -109,8 +109,10 @@ def cost_per_step(cases: pd.DataFrame) -> pd.DataFrame:
     steps = _numeric(table["steps"]).replace(0, np.nan)
     table["seconds_per_step"] = _numeric(table["wall_seconds"]) / steps
     if "pair_interactions_per_step" in table:
-        table["pairs_per_second"] = _numeric(table["pair_interactions_per_step"]) / \
-            table["seconds_per_step"]
+        pairs = _numeric(table["pair_interactions_per_step"])
+    else:  # the study's case table keeps the mean neighbour count instead
+        pairs = _numeric(table["fluid_particles"]) * _numeric(table["mean_neighbours"])
+    table["pairs_per_second"] = pairs / table["seconds_per_step"]
     return table
 
 
@@ -565,13 +567,14 @@ def lean_figure(lengths: pd.DataFrame, effect: pd.DataFrame):
     left.set_xticks(x, labels, rotation=45, ha="right", fontsize=8)
     left.set(yscale="log", ylabel="relative L2 error [%]", title="Segment length")
     left.legend(fontsize=8)
-    for smoothing, group in effect.groupby("smoothing"):
+    for smoothing, group in (effect.groupby("smoothing") if len(effect) else ()):
         right.plot([f"{r.kernel} {r.particles}" for r in group.itertuples()], group["ratio"],
                    "o-", label=smoothing)
     right.axhline(1, color="k", lw=0.8)
     right.set(ylabel="error(D=1 mm) / error(D=2 mm)", title="Thesis scale effect")
     right.tick_params(axis="x", rotation=45, labelsize=8)
-    right.legend(fontsize=8)
+    if len(effect):
+        right.legend(fontsize=8)
     fig.tight_layout()
     return fig
 
