@@ -18,6 +18,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
+import numpy as np
 import pandas as pd
 
 from sph import study as study_lib
@@ -80,7 +81,8 @@ def table_html(table: pd.DataFrame, links: Mapping[str, str] | None = None,
                 text = "" if pd.isna(value) else f"{value:.4g}"
             else:
                 text = _escape(value)
-            css = "text" if not isinstance(value, (int, float)) else ""
+            numeric = isinstance(value, (int, float, np.number)) and not isinstance(value, bool)
+            css = "" if numeric else "text"
             if column == "status":
                 css += f" status-{_escape(value)}"
             if column == link_column and str(value) in links:

@@ -198,6 +198,8 @@ def _mutated(change):
     return config
 
 
+# Kinds of bad config run through snakemake itself (more kinds, checked
+# in-process, in tests/test_study.py).
 BAD_CONFIGS = {
     "misspelt top-level key": (lambda c, s: c.update(studys=c.pop("studies")), ["studys"]),
     "misspelt fixed parameter": (lambda c, s: s["fixed"].update(t_edn=0.03),
@@ -215,17 +217,10 @@ BAD_CONFIGS = {
     "grid value not a list": (lambda c, s: s["grid"].update(kernel="cubic"),
                               ["tiny", "grid.kernel", "cubic"]),
     "empty grid list": (lambda c, s: s["grid"].update(kernel=[]), ["tiny", "grid.kernel"]),
-    "repeated grid value": (lambda c, s: s["grid"].update(kernel=["cubic", "cubic"]),
-                            ["tiny", "grid.kernel"]),
-    "boolean for a number": (lambda c, s: s["fixed"].update(t_end=True),
-                             ["tiny", "fixed.t_end", "True"]),
     "zero threads": (lambda c, s: s.update(threads=0), ["tiny", "threads", "0"]),
-    "unknown study option": (lambda c, s: s.update(thread=2), ["tiny", "thread"]),
     "bad study name": (lambda c, s: c["studies"].update({"my study": s}), ["my study"]),
     "output interval past t_end": (lambda c, s: s["fixed"].update(output_interval=1.0),
                                    ["tiny", "fixed.output_interval", "1.0"]),
-    "parameter in grid and fixed": (lambda c, s: s["fixed"].update(kernel="cubic"),
-                                    ["tiny", "kernel", "both grid and fixed"]),
     "segment too short for the kernel": (
         lambda c, s: s["fixed"].update(particles_across=2, h_over_dx=4.0, length_ratio=1.0),
         ["tiny", "fixed.length_ratio", "1.0"]),

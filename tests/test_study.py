@@ -74,12 +74,28 @@ def _bad(mutate):
     (lambda s: s["fixed"].update(kernel="cubic"), ["kernel", "both grid and fixed"]),
     (lambda s: s.update(threads=0), ["thesis", "threads", "0"]),
     (lambda s: s["fixed"].update(threads=2), ["fixed.threads", "study option"]),
+    (lambda s: s["grid"].update(kernel=["cubic", "cubic"]), ["grid.kernel", "non-unique"]),
+    (lambda s: s["fixed"].update(t_end=True), ["fixed.t_end", "True"]),
+    (lambda s: s.update(thread=2), ["thesis", "unknown key 'thread'", "threads"]),
+    (lambda s: s["grid"].update(kernel=[]), ["grid.kernel", "[]"]),
+    (lambda s: s["fixed"].update(walls="yes"), ["fixed.walls", "yes"]),
+    (lambda s: s.pop("grid"), ["thesis", "grid"]),
 ])
 def test_bad_config_names_study_key_and_value(mutate, needles):
     with pytest.raises(study.ConfigError) as error:
         study.check_config(_bad(mutate))
     for needle in needles:
         assert needle in str(error.value)
+
+
+def test_bad_study_name_and_top_level_key():
+    config = default_config()
+    config["studies"]["my study"] = config["studies"]["thesis"]
+    config["thesis_referense"] = "x.yaml"
+    with pytest.raises(study.ConfigError) as error:
+        study.check_config(config)
+    assert "my study" in str(error.value)
+    assert "thesis_referense" in str(error.value) and "thesis_reference" in str(error.value)
 
 
 def test_planning_errors_of_the_solver_are_config_errors():
