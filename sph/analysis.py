@@ -648,3 +648,36 @@ def write_landing_section(out: str | Path, tradeoff_csv: str | Path | None = Non
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text, encoding="utf-8")
     return text
+
+
+# --------------------------------------------------------------------------- pipeline wiring
+def extremes_studies(studies: Mapping[str, Mapping]) -> list[str]:
+    """The config's one-axis stability studies (named ``extremes_*``)."""
+    return [name for name in studies if name.startswith("extremes_")]
+
+
+def extremes_axes(studies: Mapping[str, Mapping]) -> dict[str, str]:
+    """Study -> the column it sweeps (the grid key beside kernel; v0 shown as
+    the Reynolds number, which the case table carries)."""
+    axes = {}
+    for name in extremes_studies(studies):
+        keys = [k for k in studies[name]["grid"] if k != "kernel"]
+        axes[name] = {"v0": "reynolds"}.get(keys[0], keys[0]) if keys else "kernel"
+    return axes
+
+
+def lean_inputs(studies: Mapping[str, Mapping], cases: Mapping[str, Mapping[str, Mapping]],
+                results: str = "results") -> dict[str, str]:
+    """Files the lean page reads: the case tables of lean_length, lean_fixed_h
+    and thesis (those configured) and one 3-diameter case file of
+    lean_length for the snapshot-size measurement."""
+    if "lean_length" not in studies:
+        return {}
+    names = list(cases["lean_length"])
+    long = [n for n in names if cases["lean_length"][n].get("length_ratio") == 3] or names
+    files = {"lean_length_csv": f"{results}/lean_length/tables/cases.csv",
+             "snapshot_case": f"{results}/lean_length/cases/{long[0]}.nc"}
+    for name in ("lean_fixed_h", "thesis"):
+        if name in studies:
+            files[f"{name}_csv"] = f"{results}/{name}/tables/cases.csv"
+    return files

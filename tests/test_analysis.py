@@ -203,3 +203,22 @@ def test_figures_and_landing_section(real_cases, tmp_path):
                                           axes={"extremes_dt": "dt_factor"})
     assert "Speed against accuracy" in text and "data:image/png;base64" in text
     assert analysis.tradeoff_sentence(cases) in text.replace("&#x27;", "'")
+
+
+def test_extended_config_wiring():
+    """config/extended.yaml: every case valid, the extremes studies sweep one
+    axis each beside kernel, and the lean page finds its inputs."""
+    import yaml
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    config = yaml.safe_load((root / "config" / "extended.yaml").read_text())
+    study.check_config(config)
+    cases = study.expand_config(config)
+    axes = analysis.extremes_axes(config["studies"])
+    assert set(axes) == set(analysis.extremes_studies(config["studies"])) and len(axes) >= 5
+    assert axes["extremes_re"] == "reynolds"
+    for name in axes:
+        assert len(config["studies"][name]["grid"]) == 2
+    lean = analysis.lean_inputs(config["studies"], cases)
+    assert "length_ratio=3" in lean["snapshot_case"] and "thesis_csv" in lean
+    assert analysis.lean_inputs({"thesis": {}}, cases) == {}

@@ -8,42 +8,13 @@
 #   lean_length, lean_fixed_h (+ thesis) -> results/report/lean/analysis.html
 #   all present    -> results/report/sections/speed_accuracy.html (landing page)
 
-EXTREMES = [s for s in STUDIES if s.startswith("extremes_")]
+import sph.analysis as analysis_lib
+
+EXTREMES = analysis_lib.extremes_studies(STUDIES)
+EXTREMES_AXES = analysis_lib.extremes_axes(STUDIES)
 HAS_TRADEOFF = "tradeoff" in STUDIES
 HAS_LEAN = "lean_length" in STUDIES
-
-
-def extremes_axes():
-    """Study -> the column it sweeps (the grid key beside kernel; v0 as Re)."""
-    axes = {}
-    for name in EXTREMES:
-        keys = [k for k in STUDIES[name]["grid"] if k != "kernel"]
-        axes[name] = {"v0": "reynolds"}.get(keys[0], keys[0]) if keys else "kernel"
-    return axes
-
-
-def study_csv(name):
-    return f"results/{name}/tables/cases.csv"
-
-
-def lean_snapshot_case():
-    """A case file of the 3-diameter segment for the snapshot-size measurement."""
-    for case, params in CASES["lean_length"].items():
-        if params.get("length_ratio") == 3:
-            return f"results/lean_length/cases/{case}.nc"
-    return f"results/lean_length/cases/{next(iter(CASES['lean_length']))}.nc"
-
-
-def lean_inputs():
-    files = {"lean_length_csv": study_csv("lean_length"), "snapshot_case": lean_snapshot_case()}
-    for name in ("lean_fixed_h", "thesis"):
-        if name in STUDIES:
-            files[f"{name}_csv"] = study_csv(name)
-    return files
-
-
-def abspath(path):
-    return str(Path(path).resolve())
+LEAN_INPUTS = analysis_lib.lean_inputs(STUDIES, CASES)
 
 
 LANDING_SECTIONS = (
@@ -55,7 +26,7 @@ if HAS_TRADEOFF:
 
     rule tradeoff_analysis:
         input:
-            cases_csv=study_csv("tradeoff"),
+            cases_csv="results/tradeoff/tables/cases.csv",
             notebook=BASEDIR / "notebooks" / "tradeoff.ipynb",
         output:
             notebook="results/analysis/notebooks/tradeoff.ipynb",
@@ -63,7 +34,7 @@ if HAS_TRADEOFF:
                         caption="../report/study_page.rst", category="tradeoff",
                         subcategory="Analysis"),
         params:
-            parameters=lambda wc, input: {"cases_csv": abspath(input.cases_csv)},
+            parameters=lambda wc, input: {"cases_csv": str(Path(input.cases_csv).resolve())},
         log:
             "results/analysis/logs/tradeoff.log",
         benchmark:
@@ -78,7 +49,7 @@ if EXTREMES:
 
     rule extremes_analysis:
         input:
-            cases=[study_csv(s) for s in EXTREMES],
+            cases=expand("results/{study}/tables/cases.csv", study=EXTREMES),
             notebook=BASEDIR / "notebooks" / "extremes.ipynb",
         output:
             notebook="results/analysis/notebooks/extremes.ipynb",
@@ -87,8 +58,8 @@ if EXTREMES:
                         subcategory="Analysis"),
         params:
             parameters=lambda wc, input: {
-                "studies": {s: abspath(study_csv(s)) for s in EXTREMES},
-                "axes": extremes_axes(),
+                "studies": {s: str(Path(f"results/{s}/tables/cases.csv").resolve()) for s in EXTREMES},
+                "axes": EXTREMES_AXES,
             },
         log:
             "results/analysis/logs/extremes.log",
@@ -104,7 +75,7 @@ if HAS_LEAN:
 
     rule lean_analysis:
         input:
-            **lean_inputs(),
+            **LEAN_INPUTS,
             notebook=BASEDIR / "notebooks" / "lean.ipynb",
         output:
             notebook="results/analysis/notebooks/lean.ipynb",
@@ -112,7 +83,7 @@ if HAS_LEAN:
                         caption="../report/study_page.rst", category="lean",
                         subcategory="Analysis"),
         params:
-            parameters=lambda wc, input: {k: abspath(v) for k, v in lean_inputs().items()},
+            parameters=lambda wc, input: {k: str(Path(v).resolve()) for k, v in LEAN_INPUTS.items()},
         log:
             "results/analysis/logs/lean.log",
         benchmark:
@@ -127,18 +98,18 @@ if LANDING_SECTIONS:
 
     rule speed_accuracy_section:
         input:
-            tradeoff=study_csv("tradeoff") if HAS_TRADEOFF else [],
-            extremes=[study_csv(s) for s in EXTREMES],
-            lean=list(lean_inputs().values()) if HAS_LEAN else [],
+            tradeoff="results/tradeoff/tables/cases.csv" if HAS_TRADEOFF else [],
+            extremes=expand("results/{study}/tables/cases.csv", study=EXTREMES),
+            lean=list(LEAN_INPUTS.values()),
             pages=(["results/report/tradeoff/analysis.html"] if HAS_TRADEOFF else [])
             + (["results/report/extremes/analysis.html"] if EXTREMES else [])
             + (["results/report/lean/analysis.html"] if HAS_LEAN else []),
         output:
             LANDING_SECTIONS[0],
         params:
-            extremes={s: study_csv(s) for s in EXTREMES},
-            axes=extremes_axes(),
-            lean=lean_inputs() if HAS_LEAN else {},
+            extremes={s: f"results/{s}/tables/cases.csv" for s in EXTREMES},
+            axes=EXTREMES_AXES,
+            lean=LEAN_INPUTS,
         log:
             "results/analysis/logs/speed_accuracy_section.log",
         benchmark:
