@@ -29,7 +29,7 @@ def _workflow_rules():
     names = set()
     for path in [REPO / "Snakefile", *sorted((REPO / "workflow" / "rules").glob("*.smk"))]:
         if path.exists():
-            names.update(re.findall(r"^rule\s+(\w+)\s*:", path.read_text(), re.M))
+            names.update(re.findall(r"^\s*rule\s+(\w+)\s*:", path.read_text(), re.M))
     return names
 
 

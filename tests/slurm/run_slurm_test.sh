@@ -144,10 +144,12 @@ small=()
 node_mb=$(sinfo -h -N -o '%m' | head -n 1)
 if [[ $node_mb =~ ^[0-9]+$ ]] && ((node_mb < 8000)); then
     say "node has only $node_mb MB: asking 1000 MB for the non-simulation rules"
-    small=(--set-resources aggregate_study:mem_mb=1000 aggregate_study:runtime=30
-           case_notebook:mem_mb=1000 case_notebook:runtime=30
-           study_notebook:mem_mb=1000 study_notebook:runtime=30
-           landing_page:mem_mb=1000 landing_page:runtime=30)
+    # --set-resources replaces the profile's whole list: repeat it with 1 GB
+    mapfile -t small < <("$py" -c 'import sys, yaml
+print("--set-resources")
+for rule, res in yaml.safe_load(open(sys.argv[1]))["set-resources"].items():
+    for key, value in dict(res, mem_mb=1000).items():
+        print(f"{rule}:{key}={value}")' "$wf/workflow/profiles/slurm/config.yaml")
 fi
 # Without an accounting database sacct cannot answer, so job states come from
 # squeue (the cluster keeps finished jobs for MinJobAge=300 s); status checks

@@ -14,7 +14,7 @@
 # * simulate_case: memory and wall time come from the rule itself, per case, via
 #   sph.resources.estimate_resources (they grow with particles and steps, and
 #   double on the retry); cpus-per-task = the study's `threads` option.
-# * the other rules: set-resources below.
+# * the other rules: set-resources below (a rule absent from the run is ignored).
 # This profile deliberately sets no `default-resources`, so that a site profile's
 # (`--profile mysite`) or the command line's default-resources (partition,
 # account, ...) still apply: a workflow profile replaces, key by key, the same
@@ -53,6 +53,19 @@ set-resources:
     mem_mb: 4000
     runtime: 30
   landing_page:
+    mem_mb: 1000
+    runtime: 10
+  # analysis pages (active only when their studies are configured)
+  tradeoff_analysis:
+    mem_mb: 4000
+    runtime: 30
+  extremes_analysis:
+    mem_mb: 4000
+    runtime: 30
+  lean_analysis:
+    mem_mb: 4000
+    runtime: 30
+  speed_accuracy_section:
     mem_mb: 1000
     runtime: 10
 
