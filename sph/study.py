@@ -196,6 +196,17 @@ def check_case(case: Mapping[str, Any]) -> dict[str, Any]:
     return checked
 
 
+def estimated_work(case: Mapping[str, Any]) -> float:
+    """Pair interactions over the whole run (steps x pairs per step, from
+    sph.plan): a cheap measure of how long a case takes, 0 if unknown."""
+    try:
+        from sph import plan
+        info = plan(dict(case))
+    except Exception:  # noqa: BLE001 - only used for scheduling order
+        return 0.0
+    return float(info.get("steps", 0)) * float(info.get("estimated_pair_interactions", 0))
+
+
 # --------------------------------------------------------------------------- expansion
 def expand_study(study: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     """Case name -> the parameters handed to sph (grid values plus fixed), in

@@ -69,6 +69,12 @@ def case_resource(name):
     return request
 
 
+def case_priority(wildcards):
+    """Longest cases first (Snakemake runs higher priority first), so that on
+    a few cores the slowest case does not start last and run alone."""
+    return int(study_lib.estimated_work(case_params(wildcards)) // 1e6)
+
+
 def study_threads(wildcards):
     return STUDIES[wildcards.study].get("threads", 1)
 

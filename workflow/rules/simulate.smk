@@ -12,6 +12,7 @@ rule simulate_case:
     benchmark:
         "results/{study}/benchmarks/simulate/{case}.tsv"
     threads: study_threads
+    priority: case_priority
     resources:
         mem_mb=case_resource("mem_mb"),
         runtime=case_resource("runtime"),
