@@ -1,14 +1,16 @@
 """Cluster resource requests (memory, wall time) for one case, from its size.
 
-The Snakemake ``simulate`` rule asks for these per case, so that a batch
-scheduler (Slurm through ``snakemake --executor slurm``) gets a request that
-fits the case instead of one blanket value::
+The Snakemake ``simulate_case`` rule asks for these per case (through
+``case_resource`` in workflow/rules/common.smk), so that a batch scheduler
+(Slurm through ``snakemake --workflow-profile workflow/profiles/slurm``) gets a
+request that fits the case instead of one blanket value::
 
-    from sph.resources import estimate_resources
-    rule simulate:
-        resources:
-            mem_mb=lambda wc, attempt: estimate_resources(case(wc), attempt)["mem_mb"],
-            runtime=lambda wc, attempt: estimate_resources(case(wc), attempt)["runtime"],
+    resources:
+        mem_mb=lambda wc, attempt: estimate_resources(params_of(wc), attempt)["mem_mb"],
+        runtime=lambda wc, attempt: estimate_resources(params_of(wc), attempt)["runtime"],
+
+``python -m sph.resources particles=40000 t_end=0.6`` prints one estimate and
+what it was computed from.
 
 Model (all numbers are module constants below, so they are easy to recalibrate):
 
@@ -31,7 +33,14 @@ Model (all numbers are module constants below, so they are easy to recalibrate):
   when ``--retries`` resubmits a job that hit its memory or time limit).
 
 PAIRS_PER_SECOND can be set per machine with the environment variable
-``SPH_PAIRS_PER_SECOND`` (measure it with ``python -m sph bench``).
+``SPH_PAIRS_PER_SECOND`` (measure it with ``python -m sph bench``: its
+pair_interactions_per_second_per_thread).
+
+Checked on a 2-core Debian 12 VM shared with other jobs: a 40,000-particle
+case ran 3.1e7 pair interactions per second on one thread (the model assumes
+2e7) and peaked at 265 MB resident (the model: 300 MB + 84 MB, times 1.5); a
+2,500-particle case peaked at 234 MB.  Both requests are therefore on the
+safe side, and the 1000 MB floor covers every case up to about 180,000 particles.
 """
 from __future__ import annotations
 
