@@ -99,7 +99,8 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
     _P("scene", "poiseuille", "-", str, "case set-up", choices=SCENES),
     _P("kernel", "quintic", "-", str, "smoothing kernel", choices=KERNELS),
     _P("particles", 2500, "-", int, "fluid particles in the segment, as the thesis counts them "
-       "(isotropic spacing: particles across ~ sqrt(particles / length_ratio))", 4, 10_000_000),
+       "(isotropic spacing: particles across ~ sqrt(particles / length_ratio)); null when "
+       "particles_across is given", 4, 10_000_000, nullable=True),
     _P("particles_across", None, "-", int, "fluid particles across the diameter; "
        "overrides particles", 2, 10_000, nullable=True),
     _P("diameter", 1e-3, "m", float, "channel width D (walls at y = +-D/2)", 0.0, 100.0,
@@ -181,9 +182,13 @@ def validate(params: dict[str, Any] | None) -> dict[str, Any]:
     if checked["smoothing_length"] is not None and params.get("h_over_dx") is not None:
         raise ParameterError("h_over_dx", params["h_over_dx"],
                              "null when smoothing_length is given (set only one)")
-    if checked["particles_across"] is not None and "particles" in params:
-        raise ParameterError("particles", params["particles"],
-                             "absent when particles_across is given (set only one)")
+    if checked["particles_across"] is not None:
+        if params.get("particles") is not None:
+            raise ParameterError("particles", params["particles"],
+                                 "absent or null when particles_across is given (set only one)")
+        checked["particles"] = None
+    elif checked["particles"] is None:
+        raise ParameterError("particles", None, "an integer >= 4 unless particles_across is given")
     return checked
 
 

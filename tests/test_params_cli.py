@@ -41,6 +41,12 @@ def test_bad_parameters_are_refused(params, name, hint):
     assert repr(params.get(name, caught.value.value)) in message or str(caught.value.value) in message
 
 
+def test_validation_is_idempotent():
+    for params in ({}, {"particles_across": 20, "length_ratio": 0}, {"smoothing_length": 1e-4}):
+        once = validate(params)
+        assert validate(once) == once
+
+
 def test_defaults_are_valid_and_complete():
     p = validate({})
     assert set(p) == set(PARAMETERS)

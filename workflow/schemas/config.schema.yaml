@@ -44,12 +44,16 @@ properties:
                 uniqueItems: true
                 items:
                   description: 'fluid particles in the segment, as the thesis counts them (isotropic spacing:
-                    particles across ~ sqrt(particles / length_ratio)) [-]'
-                  type: integer
+                    particles across ~ sqrt(particles / length_ratio)); null when particles_across is
+                    given [-]'
+                  type:
+                  - integer
+                  - 'null'
                   minimum: 4
                   maximum: 10000000
                 description: 'values to sweep: fluid particles in the segment, as the thesis counts them
-                  (isotropic spacing: particles across ~ sqrt(particles / length_ratio)) [-]'
+                  (isotropic spacing: particles across ~ sqrt(particles / length_ratio)); null when particles_across
+                  is given [-]'
               particles_across:
                 type: array
                 minItems: 1
@@ -400,8 +404,11 @@ properties:
                 - wendland
               particles:
                 description: 'fluid particles in the segment, as the thesis counts them (isotropic spacing:
-                  particles across ~ sqrt(particles / length_ratio)) [-]'
-                type: integer
+                  particles across ~ sqrt(particles / length_ratio)); null when particles_across is given
+                  [-]'
+                type:
+                - integer
+                - 'null'
                 minimum: 4
                 maximum: 10000000
               particles_across:
