@@ -15,14 +15,7 @@ what it was computed from.
 Model (all numbers are module constants below, so they are easy to recalibrate):
 
 * size: ``sph.plan(params)`` gives fluid_particles, wall_particles, steps and
-  estimated_pair_interactions (per step).  If ``sph.plan`` is not available,
-  the same quantities are estimated from the parameters directly:
-  particles_across ~ sqrt(particles / length_ratio), dx = diameter / particles_across,
-  h = h_over_dx * dx (h_over_dx defaults to 1.2) or the given smoothing_length,
-  dt = dt_factor * min(0.25 h / (c0 + v0), 0.25 sqrt(h / F), 0.125 h^2 / nu)
-  with c0 = sound_speed_factor * v0 and F = 2 nu v0 / (D/2)^2,
-  steps = ceil(t_end / dt), wall particles = 2 layers x particles_along with
-  layers = ceil(3 h / dx), pair interactions per step = 40 x fluid particles.
+  estimated_pair_interactions (per step), without simulating.
 * run time: pair_interactions_per_step x steps / (PAIRS_PER_SECOND x effective
   threads), where effective threads = 1 + 0.7 (threads - 1); plus a fixed start-up
   (imports, numba compilation, output) of STARTUP_SECONDS; times RUNTIME_SAFETY;
@@ -49,9 +42,9 @@ import os
 from typing import Any
 
 from sph.params import validate
+from sph.solver import plan
 
 PAIRS_PER_SECOND = 2e7  # pair interactions per second per thread (a conservative core)
-PAIRS_PER_PARTICLE = 40  # neighbours per fluid particle, when plan() gives no estimate
 STARTUP_SECONDS = 60.0  # interpreter, numba JIT, writing the netCDF file
 RUNTIME_SAFETY = 2.0  # a job past its limit is killed, so ask generously
 BASE_MB = 300.0  # python + numpy + numba + xarray
@@ -59,56 +52,14 @@ BYTES_PER_PARTICLE = 2000.0  # state, neighbour lists, snapshots, per particle
 MEM_SAFETY = 1.5
 MIN_MEM_MB = 1000
 MIN_RUNTIME_MIN = 5
-DEFAULT_H_OVER_DX = 1.2
 PARALLEL_EFFICIENCY = 0.7  # each extra thread adds this fraction of one
 
 
-def _size_from_params(p: dict[str, Any]) -> dict[str, float]:
-    """Size of a case from validated parameters alone (the fallback model)."""
-    if p["particles_across"] is not None:
-        across = float(p["particles_across"])
-        if p["length_ratio"] > 0:
-            along = max(1.0, round(across * p["length_ratio"]))
-        else:  # shortest segment the kernel allows: a few support radii
-            along = max(1.0, math.ceil(2 * 3 * (p["h_over_dx"] or DEFAULT_H_OVER_DX)))
-        fluid = across * along
-    else:
-        fluid = float(p["particles"])
-        across = max(1.0, math.sqrt(fluid / p["length_ratio"]))
-        along = max(1.0, fluid / across)
-    dx = p["diameter"] / across
-    h = p["smoothing_length"] or (p["h_over_dx"] or DEFAULT_H_OVER_DX) * dx
-    nu, v0 = p["viscosity"], p["v0"]
-    c0 = p["sound_speed_factor"] * v0
-    force = p["body_force"]
-    if force is None:
-        force = 2 * nu * v0 / (p["diameter"] / 2) ** 2
-    limits = [0.25 * h / (c0 + v0), 0.125 * h * h / nu]
-    if force:
-        limits.append(0.25 * math.sqrt(h / abs(force)))
-    dt = p["dt_factor"] * min(limits)
-    steps = math.ceil(p["t_end"] / dt)
-    layers = p["wall_layers"] or math.ceil(3 * h / dx)
-    wall = 2 * layers * along if p["walls"] else 0
-    return {"fluid_particles": fluid, "wall_particles": wall, "steps": steps,
-            "estimated_pair_interactions": PAIRS_PER_PARTICLE * fluid}
-
-
 def case_size(params: dict[str, Any]) -> dict[str, Any]:
-    """fluid_particles, wall_particles, steps, estimated_pair_interactions (per step)
-    of one case, and ``source``: "plan" (sph.plan) or "formula" (module docstring)."""
-    fallback = _size_from_params(validate(params))
-    try:
-        from sph import plan  # the solver's own cheap planner, when it exists
-    except ImportError:
-        plan = None
-    if plan is None:
-        return {**fallback, "source": "formula"}
-    planned = plan(params)  # the raw params: validate() is not meant to be applied twice
-    size = {key: planned.get(key, value) for key, value in fallback.items()}
-    if not planned.get("estimated_pair_interactions"):
-        size["estimated_pair_interactions"] = PAIRS_PER_PARTICLE * size["fluid_particles"]
-    return {**size, "source": "plan"}
+    """fluid_particles, wall_particles, steps, estimated_pair_interactions (per step)."""
+    planned = plan(params)
+    return {key: planned[key] for key in
+            ("fluid_particles", "wall_particles", "steps", "estimated_pair_interactions")}
 
 
 def estimate_resources(params: dict[str, Any], attempt: int = 1, *,

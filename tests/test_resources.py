@@ -61,27 +61,17 @@ def test_throughput_can_be_calibrated(monkeypatch):
     assert explain_resources(LARGE)["runtime"] == slow["runtime"]
 
 
-def test_formula_matches_the_documented_model():
-    p = validate({"particles": 10_000, "length_ratio": 4.0})
-    size = resources._size_from_params(p)
+def test_case_size_follows_the_time_step_formula():
+    """steps = t_end / dt with dt = min(0.25 h/(c0+v0), 0.125 h^2/nu, 0.25 sqrt(h/F))."""
+    size = resources.case_size({"particles": 10_000, "length_ratio": 4.0})
     across = (10_000 / 4.0) ** 0.5  # 50
-    dx = 1e-3 / across
-    h = 1.2 * dx
+    h = 0.8 * 1e-3 / across  # the quintic default h/dx
     nu, v0 = 1e-6, 1.25e-5
     dt = min(0.25 * h / (11 * v0), 0.125 * h * h / nu,
              0.25 * (h / (2 * nu * v0 / 0.5e-3 ** 2)) ** 0.5)
     assert size["fluid_particles"] == 10_000
-    assert size["steps"] == pytest.approx(0.6 / dt, rel=1e-3, abs=1)
-    assert size["estimated_pair_interactions"] == 40 * 10_000
-
-
-def test_plan_and_formula_agree_roughly():
-    """Whichever source is used, the formula stays within a small factor of it."""
-    params = {"particles": 10_000}
-    planned = resources.case_size(params)
-    formula = resources._size_from_params(validate(params))
-    for key in ("fluid_particles", "steps", "estimated_pair_interactions"):
-        assert 1 / 3 < formula[key] / planned[key] < 3, key
+    assert size["steps"] == pytest.approx(0.6 / dt, rel=1e-3, abs=60)  # rounded per output
+    assert 15 * 10_000 < size["estimated_pair_interactions"] < 30 * 10_000
 
 
 def test_particles_across_cases_work():
