@@ -123,6 +123,31 @@ def cost_scaling(cases: pd.DataFrame, x: str = "fluid_particles",
     return loglog_fit(_numeric(table[x]), _numeric(table[y]))
 
 
+def cost_model(cases: pd.DataFrame) -> dict[str, float]:
+    """Least-squares fit of wall = t0 + steps (a + b N) over the completed cases
+    (N = fluid particles): t0 the start-up (loading the compiled kernels,
+    building the scene), a the fixed cost of a step (Python dispatch of the
+    per-step loops), b the cost per particle-step; ``crossover_particles`` =
+    a / b is where the linear part takes over; ``pairs_per_second`` =
+    mean neighbours / b; ``r2`` of the fit."""
+    table = cost_per_step(cases)
+    wall = _numeric(table["wall_seconds"]).to_numpy()
+    steps = _numeric(table["steps"]).to_numpy()
+    n = _numeric(table["fluid_particles"]).to_numpy()
+    keep = np.isfinite(wall) & np.isfinite(steps) & np.isfinite(n)
+    if keep.sum() < 4:
+        return dict(t0=math.nan, a=math.nan, b=math.nan, crossover_particles=math.nan,
+                    pairs_per_second=math.nan, r2=math.nan, points=int(keep.sum()))
+    design = np.c_[np.ones(keep.sum()), steps[keep], steps[keep] * n[keep]]
+    (t0, a, b), *_ = np.linalg.lstsq(design, wall[keep], rcond=None)
+    residual = wall[keep] - design @ np.array([t0, a, b])
+    r2 = 1 - float((residual ** 2).sum()) / float(((wall[keep] - wall[keep].mean()) ** 2).sum())
+    neighbours = float(_numeric(table["mean_neighbours"]).mean()) if "mean_neighbours" in table \
+        else math.nan
+    return dict(t0=float(t0), a=float(a), b=float(b), crossover_particles=float(a / b),
+                pairs_per_second=neighbours / float(b), r2=r2, points=int(keep.sum()))
+
+
 def recommendation(cases: pd.DataFrame, targets: Iterable[float] = TARGETS,
                    cost: str = "wall_seconds", error: str = "error_l2_final",
                    settings: Sequence[str] = ("kernel", "particles_across")) -> pd.DataFrame:
@@ -509,9 +534,13 @@ def cost_figure(cases: pd.DataFrame):
         group = table[table["kernel"] == kernel].sort_values("fluid_particles")
         left.plot(group["fluid_particles"], 1e3 * group["seconds_per_step"], "o-", label=kernel)
         right.plot(group["particles_across"], group["wall_seconds"], "o-", label=kernel)
-    fit = cost_scaling(cases)
+    model = cost_model(cases)
+    if np.isfinite(model["b"]):
+        n = np.geomspace(_numeric(table["fluid_particles"]).min(),
+                         _numeric(table["fluid_particles"]).max(), 20)
+        left.plot(n, 1e3 * (model["a"] + model["b"] * n), "k--", label="fit a + b N")
     left.set(xscale="log", yscale="log", xlabel="fluid particles", ylabel="wall time per step [ms]",
-             title=f"Cost per step ~ N^{fit['slope']:.2f} (all kernels, least squares)")
+             title=f"Per step: a = {1e6 * model['a']:.3g} µs + b N, b = {1e9 * model['b']:.3g} ns")
     right.set(xscale="log", yscale="log", xlabel="particles across",
               ylabel="total wall time [s]", title="Total cost to t_end")
     for ax in (left, right):

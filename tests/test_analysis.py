@@ -222,3 +222,13 @@ def test_extended_config_wiring():
     lean = analysis.lean_inputs(config["studies"], cases)
     assert "length_ratio=3" in lean["snapshot_case"] and "thesis_csv" in lean
     assert analysis.lean_inputs({"thesis": {}}, cases) == {}
+
+
+def test_cost_model_recovers_startup_step_and_particle_costs():
+    table = synthetic({"a": 2.0, "b": 2.0})
+    table["mean_neighbours"] = 20.0
+    table["wall_seconds"] = 0.5 + table["steps"] * (1e-4 + 2e-7 * table["fluid_particles"])
+    fit = analysis.cost_model(table)
+    assert fit["t0"] == pytest.approx(0.5) and fit["a"] == pytest.approx(1e-4)
+    assert fit["b"] == pytest.approx(2e-7) and fit["crossover_particles"] == pytest.approx(500)
+    assert fit["pairs_per_second"] == pytest.approx(1e8) and fit["r2"] == pytest.approx(1.0)
