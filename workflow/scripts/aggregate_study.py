@@ -1,5 +1,12 @@
 """Tables of one study (Snakemake `script:` of aggregate_study); logic in sph.study."""
 import sys
+from pathlib import Path
+
+try:  # the sph package: installed, or else the repository this workflow lives in
+    import sph  # noqa: F401
+except ImportError:
+    sys.path.insert(0, str(Path(snakemake.scriptdir).parents[1]))  # noqa: F821
+    import sph  # noqa: F401
 
 from sph.study import write_study
 

@@ -1,5 +1,12 @@
 """results/report/index.html (Snakemake `script:` of landing_page); logic in sph.report."""
 import sys
+from pathlib import Path
+
+try:  # the sph package: installed, or else the repository this workflow lives in
+    import sph  # noqa: F401
+except ImportError:
+    sys.path.insert(0, str(Path(snakemake.scriptdir).parents[1]))  # noqa: F821
+    import sph  # noqa: F401
 
 from sph.report import write_landing_page
 

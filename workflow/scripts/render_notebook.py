@@ -1,14 +1,24 @@
 """Execute a notebook with papermill (explicit parameters) and render it to
 HTML without input cells, figures embedded (Snakemake `script:`)."""
+import os
 import sys
 import time
 from pathlib import Path
+
+try:  # the sph package: installed, or else the repository this workflow lives in
+    import sph  # noqa: F401
+except ImportError:
+    sys.path.insert(0, str(Path(snakemake.scriptdir).parents[1]))  # noqa: F821
+    import sph  # noqa: F401
 
 import nbformat
 import papermill
 from nbconvert import HTMLExporter
 
 smk = snakemake  # noqa: F821 - injected by Snakemake
+# the notebook kernel imports the same sph package as this script
+os.environ["PYTHONPATH"] = os.pathsep.join(
+    [str(Path(sph.__path__[0]).parent), *filter(None, [os.environ.get("PYTHONPATH")])])
 log = open(smk.log[0], "w")
 sys.stderr = log
 start = time.perf_counter()

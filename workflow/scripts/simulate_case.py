@@ -7,11 +7,18 @@ the workflow: a minimal case file with status "failed", the exit code and the
 end of the solver's stderr is written instead, so the aggregation and the
 report show the failure.  Delete that file (or use --forcerun) to retry.
 """
+import os
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+try:  # the sph package: installed, or else the repository this workflow lives in
+    import sph  # noqa: F401
+except ImportError:
+    sys.path.insert(0, str(Path(snakemake.scriptdir).parents[1]))  # noqa: F821
+    import sph  # noqa: F401
 
 import yaml
 
@@ -32,7 +39,11 @@ with tempfile.TemporaryDirectory(dir=out.parent, prefix=".params-") as scratch:
     with log.open("w") as stream:
         print("$", " ".join(command), file=stream)
         print(yaml.safe_dump(params, sort_keys=False), file=stream, flush=True)
-        completed = subprocess.run(command, stdout=stream, stderr=subprocess.STDOUT)
+        # the solver process imports the same sph package as this script
+        package_root = str(Path(sph.__path__[0]).parent)
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+            [package_root, *filter(None, [os.environ.get("PYTHONPATH")])]))
+        completed = subprocess.run(command, stdout=stream, stderr=subprocess.STDOUT, env=env)
     seconds = time.perf_counter() - start
 
 if completed.returncode != 0 or not out.exists():
