@@ -301,25 +301,38 @@ def smoothing_label(cases: pd.DataFrame, fixed_h: float) -> pd.Series:
                               "h proportional to dx"), index=cases.index, name="smoothing")
 
 
+def requested_particles(cases: pd.DataFrame) -> pd.Series:
+    """The particle count the case asked for: the ``particles=`` value of its
+    name (the lattice may realise a slightly different count, e.g. 901 for
+    900), else the stored ``particles``."""
+    named = cases["case"].astype(str).str.extract(r"particles=(\d+)")[0]
+    return _numeric(named).fillna(_numeric(cases["particles"])).astype(int)
+
+
 def scale_effect(cases: pd.DataFrame, fixed_h: float, error: str = "error_thesis_final",
                  small: float = 1e-3, large: float = 2e-3) -> pd.DataFrame:
     """The thesis's scale effect per (smoothing, kernel, particles): error at
     the small diameter over the error at the large one (> 1: the smaller
-    channel is less accurate), with h/dx of both."""
-    table = cases.copy()
+    channel is less accurate; NaN where either run diverged, see the status
+    columns), with h/dx of both."""
+    table = cases.reset_index(drop=True).copy()
     table["smoothing"] = smoothing_label(table, fixed_h)
     table["h_over_dx_actual"] = _numeric(table["h"]) / _numeric(table["dx"])
+    table["requested"] = requested_particles(table)
     rows = []
     for (smoothing, kernel, particles), group in table.groupby(
-            ["smoothing", "kernel", "particles"], sort=False):
+            ["smoothing", "kernel", "requested"], sort=False):
         d = _numeric(group["diameter"])
-        s, l = group[np.isclose(d, small)], group[np.isclose(d, large)]
+        s, l = group[np.isclose(d, small, rtol=1e-6, atol=0)], \
+            group[np.isclose(d, large, rtol=1e-6, atol=0)]
         if not len(s) or not len(l):
             continue
         s, l = s.iloc[0], l.iloc[0]
+        both = s["status"] == "completed" and l["status"] == "completed"
         rows.append(dict(smoothing=smoothing, kernel=kernel, particles=int(particles),
+                         status_small_d=s["status"], status_large_d=l["status"],
                          error_small_d=float(s[error]), error_large_d=float(l[error]),
-                         ratio=float(s[error]) / float(l[error]),
+                         ratio=float(s[error]) / float(l[error]) if both else math.nan,
                          h_over_dx_small_d=float(s["h_over_dx_actual"]),
                          h_over_dx_large_d=float(l["h_over_dx_actual"]),
                          seconds_small_d=float(s["wall_seconds"]),
@@ -452,12 +465,17 @@ def scale_sentence(effect: pd.DataFrame) -> str:
         return "The fixed-h comparison has no diameter pairs."
     med = effect.groupby("smoothing")["ratio"].median()
     fixed, prop = med.get("fixed h", math.nan), med.get("h proportional to dx", math.nan)
+    lost = effect[(effect["status_small_d"] != "completed") | (effect["status_large_d"] != "completed")]
     verdict = ("so the thesis's larger errors at the smaller diameter come from holding h fixed"
                if fixed > 1.2 and abs(prop - 1) < abs(fixed - 1) else
                "so holding h fixed does not explain a scale effect on its own")
-    return (f"Error at D = 1 mm over error at D = 2 mm (median over kernels and particle counts): "
+    text = (f"Error at D = 1 mm over error at D = 2 mm (median over kernels and particle counts): "
             f"{fixed:.3g} with the thesis's fixed h, {prop:.3g} with h proportional to the "
-            f"spacing, {verdict}.")
+            f"spacing, {verdict}")
+    if len(lost):
+        text += ("; " + ", ".join(f"{r.kernel} {r.particles} ({r.smoothing})" for r in lost.itertuples())
+                 + f" diverged at one diameter and {'is' if len(lost) == 1 else 'are'} left out of the median")
+    return text + "."
 
 
 # --------------------------------------------------------------------------- figures

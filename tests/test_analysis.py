@@ -123,7 +123,9 @@ def test_length_comparison_and_scale_effect():
     assert "10 times faster" in analysis.lean_sentence(analysis.length_comparison(lengths))
     h = 1.73e-4
     scale = pd.DataFrame(dict(
-        kernel="k", particles=900, diameter=[1e-3, 2e-3, 1e-3, 2e-3],
+        case=[f"kernel=k_particles=900_diameter={d}" for d in ("0.001", "0.002") * 2],
+        status="completed",
+        kernel="k", particles=[900, 901, 900, 901], diameter=[1e-3, 2e-3, 1e-3, 2e-3],
         h=[h, h, 1e-5, 2e-5], dx=[1e-5, 2e-5, 1e-5, 2e-5],
         error_thesis_final=[0.3, 0.1, 0.05, 0.05], wall_seconds=1.0))
     effect = analysis.scale_effect(scale, h).set_index("smoothing")
@@ -131,6 +133,10 @@ def test_length_comparison_and_scale_effect():
     assert effect.loc["fixed h", "h_over_dx_small_d"] == pytest.approx(17.3)
     assert effect.loc["h proportional to dx", "ratio"] == pytest.approx(1.0)
     assert "come from holding h fixed" in analysis.scale_sentence(effect.reset_index())
+    scale.loc[0, "status"] = "diverged"
+    effect = analysis.scale_effect(scale, h).set_index("smoothing")
+    assert math.isnan(effect.loc["fixed h", "ratio"])
+    assert "diverged at one diameter" in analysis.scale_sentence(effect.reset_index())
 
 
 def test_sentences_follow_the_numbers():
