@@ -246,6 +246,10 @@ def failed_case_dataset(params: Mapping[str, Any], error: str, returncode: int,
     of ``python -m sph run``): no time series, status "failed", the error text
     in ``divergence_reason`` so the aggregation and report can show it."""
     attrs: dict[str, Any] = {}
+    try:  # every parameter, defaults filled in, so the tables show them
+        params = sph_params.validate(dict(params))
+    except sph_params.ParameterError:
+        pass
     for key, value in params.items():
         if value is None:
             continue
@@ -409,8 +413,9 @@ def thesis_comparison(cases: pd.DataFrame, reference: pd.DataFrame) -> pd.DataFr
     if not needed <= set(cases.columns):
         return pd.DataFrame(columns=[*reference.columns, "case", "status"])
     ours = cases.copy()
-    ours["diameter_key"] = ours["diameter"].astype(float).round(12)
-    ours["particles"] = ours["particles"].astype(int)
+    ours["particles"] = pd.to_numeric(ours["particles"], errors="coerce")
+    ours = ours[ours["particles"].notna()].astype({"particles": int})
+    ours["diameter_key"] = pd.to_numeric(ours["diameter"], errors="coerce").round(12)
     ref = reference.copy()
     ref["diameter_key"] = ref["diameter"].round(12)
     merged = ref.merge(ours[["case", "kernel", "particles", "diameter_key", "status",

@@ -153,6 +153,19 @@ def test_aggregate_tables(case_files, tmp_path):
     assert np.isnan(combined["error_l2"].sel(case="kernel=gaussian")).all()
 
 
+def test_failed_marker_carries_every_parameter(tmp_path):
+    path = tmp_path / "failed.nc"
+    study.failed_case_dataset({"kernel": "cubic", "particles_across": 8, "length_ratio": 0},
+                              "error: boom", 1).to_netcdf(path)
+    row = study.summarize_case(study.load_case(path), "c", ["kernel"])
+    assert row["status"] == "failed" and row["divergence_reason"] == "error: boom"
+    assert row["kernel"] == "cubic" and row["diameter"] == 0.001 and row["t_end"] == 0.6
+    assert row["outputs"] == 0 and np.isnan(row["error_l2_final"])
+    cases = pd.DataFrame([row])
+    reference = study.load_thesis_reference(ROOT / "config" / "thesis_reference.yaml")
+    assert len(study.thesis_comparison(cases, reference)) == 0  # particles unknown: no cell
+
+
 def test_thesis_reference_holds_tables_5_and_6():
     reference = study.load_thesis_reference(ROOT / "config" / "thesis_reference.yaml")
     assert len(reference) == 12
