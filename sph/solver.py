@@ -115,7 +115,8 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         neighbour_rebuilds=system.rebuilds, status=status, divergence_reason=reason,
         divergence_time=failed_at, divergence_step=failed_step,
         wall_seconds=clock.perf_counter() - started, params_hash=parameter_hash(p))
-    resolved = dict(p, particles=system.n_fluid, particles_across=scene.particles_across, h_over_dx=scene.h / scene.dx,
+    resolved = dict(p, particles=p["particles"] or system.n_fluid,
+                    particles_across=scene.particles_across, h_over_dx=scene.h / scene.dx,
                     smoothing_length=scene.h, body_force=info["body_force"],
                     wall_layers=scene.wall_layers,
                     profile_bins=p["profile_bins"] or scene.particles_across)
