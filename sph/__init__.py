@@ -6,7 +6,14 @@ import os
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 __version__ = "0.1.0"
-
-from .solver import plan, run  # noqa: E402
-
 __all__ = ["plan", "run", "__version__"]
+
+
+def __getattr__(name):
+    # The solver (and numba) load on first use: sph.study, sph.plotting and the
+    # notebooks need none of it.
+    if name in ("plan", "run"):
+        from . import solver
+
+        return getattr(solver, name)
+    raise AttributeError(f"module 'sph' has no attribute {name!r}")
