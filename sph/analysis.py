@@ -480,9 +480,7 @@ def scale_sentence(effect: pd.DataFrame) -> str:
 
 # --------------------------------------------------------------------------- figures
 def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
+    # no matplotlib.use() here: it would switch a notebook's inline backend off
     import matplotlib.pyplot as plt
 
     return plt
