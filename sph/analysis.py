@@ -451,9 +451,12 @@ def lean_sentence(lengths: pd.DataFrame, snapshots: Mapping[str, float] | None =
     diff = float(lengths["error_relative_difference"].max())
     cost = float(np.median(lengths["cost_ratio"]))
     particles = float(np.median(lengths["particle_ratio"]))
+    finest = lengths.loc[_numeric(lengths["particle_ratio"]).idxmax()]
     text = (f"The shortest periodic segment reproduces the 3-diameter segment's error to within "
             f"{100 * diff:.2g} % (relative) while running {cost:.2g} times faster "
-            f"(median; it has {particles:.2g} times fewer particles)")
+            f"(median; it has {particles:.2g} times fewer particles; "
+            f"{float(finest['cost_ratio']):.2g} times for {float(finest['particle_ratio']):.2g} "
+            f"times fewer at the finest resolution, where the fixed cost of a step matters least)")
     if snapshots:
         text += (f", and keeping particle snapshots at 2 of {snapshots['outputs']} output times "
                  f"makes a case file {snapshots['saving_factor']:.2g} times smaller")
