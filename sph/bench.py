@@ -1,4 +1,4 @@
-"""Benchmark: the reference case (quintic, 80 particles across, shortest segment).
+"""Benchmark: the reference case (quintic, 80 particles across, a segment one diameter long).
 
 Times whole kick-drift-kick steps (neighbour upkeep included) after a warm-up
 that compiles and fills caches; each figure is the median of ``repeats`` runs.
@@ -10,7 +10,7 @@ import time
 
 from .solver import build_system, plan
 
-REFERENCE = dict(kernel="quintic", particles_across=80, length_ratio=0, t_end=0.6)
+REFERENCE = dict(kernel="quintic", particles_across=80, length_ratio=1, t_end=0.6)
 
 
 def benchmark(threads: int = 1, repeats: int = 5, steps: int = 400) -> dict:
@@ -32,7 +32,7 @@ def benchmark(threads: int = 1, repeats: int = 5, steps: int = 400) -> dict:
             system.step(dt)
         per_step.append((time.perf_counter() - start) / steps)
     seconds = statistics.median(per_step)
-    return {"case": "quintic, 80 across, shortest segment", "threads": threads,
+    return {"case": "quintic, 80 across, segment of one diameter", "threads": threads,
             "fluid_particles": system.n_fluid, "wall_particles": system.n_total - system.n_fluid,
             "pair_interactions_per_step": pairs, "seconds_per_step": seconds,
             "pair_interactions_per_second": pairs / seconds,

@@ -96,7 +96,7 @@ def command_schema(args) -> int:
 def command_bench(args) -> int:
     from .bench import benchmark
 
-    for name, value in benchmark(threads=args.threads, repeats=args.repeats).items():
+    for name, value in benchmark(threads=args.threads, repeats=args.repeats, steps=args.steps).items():
         print(f"{name}: {value:.6g}" if isinstance(value, float) else f"{name}: {value}")
     return 0
 
@@ -119,6 +119,7 @@ def main(argv=None) -> int:
     bench_parser = sub.add_parser("bench", help="time the reference case")
     bench_parser.add_argument("--threads", type=int, default=1)
     bench_parser.add_argument("--repeats", type=int, default=5)
+    bench_parser.add_argument("--steps", type=int, default=200, help="steps per repeat")
     bench_parser.set_defaults(handler=command_bench)
     args = parser.parse_args(argv)
     try:

@@ -44,22 +44,24 @@ def density_from_pressure(p, rho0, c0, gamma, tait):
     return rho0 + p / (c0 * c0)
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, fastmath=PAIR_MATH)
 def summation_density(pos, n_fluid, offsets, neighbours, mass, kcode, h, sigma, support,
-                      length, height, rho):
-    """rho_a = sum_b m W_ab, self term included (Monaghan 1992)."""
+                      length, height, rho0, c0, gamma, tait, rho, p, inv_rho, p_over_rho2):
+    """rho_a = sum_b m W_ab, self term included (Monaghan 1992), then the equation of state."""
     norm = sigma / (h * h)
+    inv_h = 1.0 / h
     self_term = mass * norm * shape(kcode, 0.0)
     for a in prange(n_fluid):
-        total = self_term
+        total = 0.0
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
             rx = minimum_image(pos[a, 0] - pos[b, 0], length)
             ry = minimum_image(pos[a, 1] - pos[b, 1], height)
-            q = math.sqrt(rx * rx + ry * ry) / h
+            q = math.sqrt(rx * rx + ry * ry) * inv_h
             if q < support:
-                total += mass * norm * shape(kcode, q)
-        rho[a] = total
+                total += shape(kcode, q)
+        rho[a] = self_term + mass * norm * total
+        state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2)
 
 
 @njit(parallel=True, cache=True)
@@ -197,12 +199,18 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, n_fluid, offsets, neighbours, 
         moment[a] = 0.5 * mass * second_moment
 
 
+@njit(cache=True, inline="always")
+def state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2):
+    """Pressure from the equation of state and the per-particle factors of the pair loop."""
+    p[a] = pressure_from_density(rho[a], rho0, c0, gamma, tait)
+    inv_rho[a] = 1.0 / rho[a]
+    p_over_rho2[a] = p[a] * inv_rho[a] * inv_rho[a]
+
+
 @njit(parallel=True, cache=True)
 def equation_of_state(rho, n_fluid, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2):
     for a in prange(n_fluid):
-        p[a] = pressure_from_density(rho[a], rho0, c0, gamma, tait)
-        inv_rho[a] = 1.0 / rho[a]
-        p_over_rho2[a] = p[a] * inv_rho[a] * inv_rho[a]
+        state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2)
 
 
 @njit(cache=True)

@@ -79,16 +79,19 @@ class System:
         """Density (summation), pressure, wall extrapolation and accelerations at the current state."""
         nl = self.nlist
         common = (self.kcode, self.h, self.sigma, self.support, self.length, self.height)
+        eos = (self.rho0, self.c0, self.gamma, self.tait)
         if self.summation:
             equations.summation_density(self.pos, self.n_fluid, nl.offsets, nl.neighbours,
-                                        self.mass, *common, self.rho)
-        equations.equation_of_state(self.rho, self.n_fluid, self.rho0, self.c0, self.gamma,
-                                    self.tait, self.p, self.inv_rho, self.p_over_rho2)
+                                        self.mass, *common, *eos, self.rho, self.p,
+                                        self.inv_rho, self.p_over_rho2)
+        else:
+            equations.equation_of_state(self.rho, self.n_fluid, *eos, self.p, self.inv_rho,
+                                        self.p_over_rho2)
         if self.n_total > self.n_fluid:
             equations.extrapolate_walls(self.pos, self.vel, self.rho, self.p, self.n_fluid,
                                         self.n_total, nl.offsets, nl.neighbours, *common,
-                                        self.force, 0.0, self.rho0, self.c0, self.gamma,
-                                        self.tait, self.inv_rho, self.p_over_rho2)
+                                        self.force, 0.0, *eos, self.inv_rho,
+                                        self.p_over_rho2)
         equations.accelerations(self.pos, self.vel, self.inv_rho, self.p_over_rho2, self.n_fluid,
                                 nl.offsets, nl.neighbours, self.wall_depth, self.half_width,
                                 self.mass,
