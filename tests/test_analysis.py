@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 import sph
-from sph import analysis, study
+from sph import analysis, analysis_pages, study
 
 
 def synthetic(orders=None, noise=0.0, seed=0):
@@ -87,7 +87,7 @@ def test_recommendation_picks_the_cheapest_that_reaches_each_target():
         else:
             assert not row["reached"] and row["setting"] == "not reached"
     assert not rec.iloc[-1]["reached"]
-    shown = analysis.recommendation_display(rec)
+    shown = analysis_pages.recommendation_display(rec)
     assert shown.iloc[-1]["wall time [s]"] == "not reached"
 
 
@@ -192,8 +192,8 @@ def test_figures_and_landing_section(real_cases, tmp_path):
     import matplotlib.pyplot as plt
 
     cases, files = real_cases
-    for fig in (analysis.pareto_figure(cases), analysis.convergence_figure(cases),
-                analysis.cost_figure(cases)):
+    for fig in (analysis_pages.pareto_figure(cases), analysis_pages.convergence_figure(cases),
+                analysis_pages.cost_figure(cases)):
         assert fig.axes
         plt.close(fig)
     csv = tmp_path / "cases.csv"
@@ -201,10 +201,10 @@ def test_figures_and_landing_section(real_cases, tmp_path):
     dt = cases.assign(dt_factor=1.0)
     dt_csv = tmp_path / "dt.csv"
     dt.to_csv(dt_csv, index=False)
-    fig = analysis.stability_map(analysis.load_stability({"extremes_dt": dt_csv},
+    fig = analysis_pages.stability_map(analysis_pages.load_stability({"extremes_dt": dt_csv},
                                                          {"extremes_dt": "dt_factor"}), "cubic")
     plt.close(fig)
-    text = analysis.write_landing_section(tmp_path / "s.html", tradeoff_csv=csv,
+    text = analysis_pages.write_landing_section(tmp_path / "s.html", tradeoff_csv=csv,
                                           extremes={"extremes_dt": dt_csv},
                                           axes={"extremes_dt": "dt_factor"})
     assert "Speed against accuracy" in text and "data:image/png;base64" in text

@@ -40,7 +40,8 @@ def in_workflow(path):
 # changed).  Content, not modification time, so a checkout or touch does not
 # rerun anything.  The pipeline-side modules (plotting, study tables, report,
 # resource requests) do not change results and are left out.
-PIPELINE_MODULES = {"plotting.py", "study.py", "report.py", "resources.py", "analysis.py"}
+PIPELINE_MODULES = {"plotting.py", "study.py", "report.py", "resources.py", "analysis.py",
+                    "analysis_pages.py"}
 SPH_PACKAGE = Path(importlib.util.find_spec("sph").submodule_search_locations[0])
 SOLVER_DIGEST = study_lib.source_digest(
     p for p in SPH_PACKAGE.glob("*.py") if p.name not in PIPELINE_MODULES

@@ -2,7 +2,7 @@
 `script:` of rule speed_accuracy_section); logic in sph.analysis."""
 import sys
 
-from sph.analysis import write_landing_section
+from sph.analysis_pages import write_landing_section
 
 smk = snakemake  # noqa: F821 - injected by Snakemake
 sys.stderr = open(smk.log[0], "w")
