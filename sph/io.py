@@ -33,7 +33,7 @@ VARIABLES = {
     "wall_position_y": (("wall_particle",), "m", "wall particle y position"),
 }
 DERIVED_UNITS = {"dx": "m", "h": "m", "support_radius": "m", "segment_length": "m", "dt": "s",
-                 "c0": "m s-1", "body_force": "m s-2", "divergence_time": "s",
+                 "c0": "m s-1", "divergence_time": "s",
                  "wall_seconds": "s"}
 
 

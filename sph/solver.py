@@ -107,11 +107,11 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         else:
             snapshots.append(_snapshot(system, t))
     derived = {key: info[key] for key in (
-        "dx", "h", "support_radius", "particles_across", "particles_along", "segment_length",
-        "fluid_particles", "wall_particles", "dt", "steps", "c0", "body_force", "reynolds")}
+        "dx", "h", "support_radius", "particles_along", "segment_length", "fluid_particles",
+        "wall_particles", "dt", "c0", "reynolds")}
     derived.update(
-        steps=step, wall_layers=scene.wall_layers, h_over_dx=scene.h / scene.dx,
-        mean_neighbours=interactions / system.n_fluid, pair_interactions_per_step=interactions,
+        steps=step, mean_neighbours=interactions / system.n_fluid,
+        pair_interactions_per_step=interactions,
         neighbour_rebuilds=system.rebuilds, status=status, divergence_reason=reason,
         divergence_time=failed_at, divergence_step=failed_step,
         wall_seconds=clock.perf_counter() - started, params_hash=parameter_hash(p))
