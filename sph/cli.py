@@ -9,7 +9,7 @@ from pathlib import Path
 
 import yaml
 
-from .params import ParameterError, describe, json_schema, validate
+from .params import ParameterError, describe, json_schema
 
 
 class ProgressPrinter:

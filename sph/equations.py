@@ -29,6 +29,14 @@ def minimum_image(d, period):
 
 
 @njit(cache=True, inline="always")
+def separation(pos, a, b, length, height):
+    """(x, y, |r|) of r_a - r_b, nearest periodic image."""
+    rx = minimum_image(pos[a, 0] - pos[b, 0], length)
+    ry = minimum_image(pos[a, 1] - pos[b, 1], height)
+    return rx, ry, math.sqrt(rx * rx + ry * ry)
+
+
+@njit(cache=True, inline="always")
 def pressure_from_density(rho, rho0, c0, gamma, tait):
     """Tait (Monaghan 1994; thesis eq. 1.44) or linear equation of state."""
     if tait:
@@ -55,9 +63,7 @@ def summation_density(pos, n_fluid, offsets, neighbours, mass, kcode, h, sigma, 
         total = 0.0
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
-            rx = minimum_image(pos[a, 0] - pos[b, 0], length)
-            ry = minimum_image(pos[a, 1] - pos[b, 1], height)
-            q = math.sqrt(rx * rx + ry * ry) * inv_h
+            q = separation(pos, a, b, length, height)[2] * inv_h
             if q < support:
                 total += shape(kcode, q)
         rho[a] = self_term + mass * norm * total
@@ -73,9 +79,7 @@ def continuity_rate(pos, vel, n_fluid, offsets, neighbours, mass, kcode, h, sigm
         total = 0.0
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
-            rx = minimum_image(pos[a, 0] - pos[b, 0], length)
-            ry = minimum_image(pos[a, 1] - pos[b, 1], height)
-            r = math.sqrt(rx * rx + ry * ry)
+            rx, ry, r = separation(pos, a, b, length, height)
             q = r / h
             if q < support and r > 0.0:
                 vbx, vby = (vel[b, 0], vel[b, 1]) if b < n_fluid else (0.0, 0.0)
@@ -102,9 +106,8 @@ def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, k
         uy = 0.0
         for k in range(offsets[w], offsets[w + 1]):
             f = neighbours[k]
-            rx = minimum_image(pos[w, 0] - pos[f, 0], length)
-            ry = minimum_image(pos[w, 1] - pos[f, 1], height)
-            q = math.sqrt(rx * rx + ry * ry) / h
+            rx, ry, r = separation(pos, w, f, length, height)
+            q = r / h
             if q < support:
                 wf = norm * shape(kcode, q)
                 weight += wf
@@ -150,7 +153,6 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, n_fluid, offsets, neighbours, 
         ax = 0.0
         ay = 0.0
         second_moment = 0.0
-        xa = pos[a, 0]
         ya = pos[a, 1]
         ua = vel[a, 0]
         va = vel[a, 1]
@@ -159,10 +161,8 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, n_fluid, offsets, neighbours, 
         ca = correction[a]
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
-            rx = minimum_image(xa - pos[b, 0], length)
-            ry = minimum_image(ya - pos[b, 1], height)
+            rx, ry, r = separation(pos, a, b, length, height)
             r2 = rx * rx + ry * ry
-            r = math.sqrt(r2)
             q = r * inv_h
             if q >= support or r == 0.0:
                 continue

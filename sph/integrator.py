@@ -134,8 +134,6 @@ def _count_inside(pos, n_fluid, offsets, nbrs, radius, length, height):
     for a in range(n_fluid):
         for k in range(offsets[a], offsets[a + 1]):
             b = nbrs[k]
-            rx = equations.minimum_image(pos[a, 0] - pos[b, 0], length)
-            ry = equations.minimum_image(pos[a, 1] - pos[b, 1], height)
-            if rx * rx + ry * ry < radius * radius:
+            if equations.separation(pos, a, b, length, height)[2] < radius:
                 count += 1
     return count

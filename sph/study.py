@@ -24,6 +24,7 @@ import xarray as xr
 import yaml
 
 from sph import params as sph_params
+from sph.io import attribute
 
 #: Case outcomes as they appear in tables and the report.
 STATUSES = ("completed", "diverged", "failed")
@@ -187,22 +188,19 @@ def check_case(case: Mapping[str, Any]) -> dict[str, Any]:
     """Check one case as the solver will: sph.params.validate, then the
     solver's cheap planning step (sph.plan: e.g. a segment too short for the
     kernel support), without simulating. Raises sph.params.ParameterError."""
-    checked = sph_params.validate(dict(case))
-    try:
-        from sph import plan
-    except ImportError:  # solver not installed: the parameter table alone
-        return checked
-    plan(dict(case))
-    return checked
+    from sph import plan
+
+    return plan(dict(case))["params"]
 
 
 def estimated_work(case: Mapping[str, Any]) -> float:
     """Pair interactions over the whole run (steps x pairs per step, from
     sph.plan): a cheap measure of how long a case takes, 0 if unknown."""
+    from sph import plan
+
     try:
-        from sph import plan
         info = plan(dict(case))
-    except Exception:  # noqa: BLE001 - only used for scheduling order
+    except sph_params.ParameterError:  # refused by the config check anyway
         return 0.0
     return float(info.get("steps", 0)) * float(info.get("estimated_pair_interactions", 0))
 
@@ -245,15 +243,11 @@ def failed_case_dataset(params: Mapping[str, Any], error: str, returncode: int,
     """Minimal case file standing in for a run that failed hard (nonzero exit
     of ``python -m sph run``): no time series, status "failed", the error text
     in ``divergence_reason`` so the aggregation and report can show it."""
-    attrs: dict[str, Any] = {}
     try:  # every parameter, defaults filled in, so the tables show them
         params = sph_params.validate(dict(params))
     except sph_params.ParameterError:
         pass
-    for key, value in params.items():
-        if value is None:
-            continue
-        attrs[key] = ("true" if value else "false") if isinstance(value, bool) else value
+    attrs = {key: attribute(value) for key, value in params.items() if value is not None}
     attrs.update(status="failed", divergence_reason=error.strip()[-2000:] or "unknown error",
                  divergence_time=float("nan"), divergence_step=-1,
                  wall_seconds=float(wall_seconds), steps=0, returncode=int(returncode),
