@@ -9,7 +9,7 @@ from pathlib import Path
 
 import yaml
 
-from .params import ParameterError, describe, json_schema
+from .params import SCENES, ParameterError, describe, json_schema
 
 
 class ProgressPrinter:
@@ -96,7 +96,8 @@ def command_schema(args) -> int:
 def command_bench(args) -> int:
     from .bench import benchmark
 
-    for name, value in benchmark(threads=args.threads, repeats=args.repeats, steps=args.steps).items():
+    for name, value in benchmark(threads=args.threads, repeats=args.repeats, steps=args.steps,
+                                 scene=args.scene).items():
         print(f"{name}: {value:.6g}" if isinstance(value, float) else f"{name}: {value}")
     return 0
 
@@ -120,6 +121,8 @@ def main(argv=None) -> int:
     bench_parser.add_argument("--threads", type=int, default=1)
     bench_parser.add_argument("--repeats", type=int, default=5)
     bench_parser.add_argument("--steps", type=int, default=200, help="steps per repeat")
+    bench_parser.add_argument("--scene", default="poiseuille", choices=SCENES,
+                              help="reference case of this scene (default poiseuille)")
     bench_parser.set_defaults(handler=command_bench)
     args = parser.parse_args(argv)
     try:

@@ -3,6 +3,12 @@
 Arrays hold fluid particles first (indices < n_fluid), then wall particles.
 Every loop writes only its own particle's entry: no atomics, and the results
 do not depend on the number of threads.
+
+The loops know no geometry. The dimension is the length of ``periods`` (a tuple
+of 2 or 3 floats, 0 = not periodic along that axis), so numba compiles one
+specialisation per dimension and the 2D one never touches a third column.
+Walls are described per wall particle: outward unit normal (from the fluid into
+the wall), distance behind the wall surface and the surface velocity.
 """
 from __future__ import annotations
 
@@ -29,11 +35,30 @@ def minimum_image(d, period):
 
 
 @njit(cache=True, inline="always")
-def separation(pos, a, b, length, height):
-    """(x, y, |r|) of r_a - r_b, nearest periodic image."""
-    rx = minimum_image(pos[a, 0] - pos[b, 0], length)
-    ry = minimum_image(pos[a, 1] - pos[b, 1], height)
-    return rx, ry, math.sqrt(rx * rx + ry * ry)
+def separation(pos, a, b, periods):
+    """(x, y, z, |r|) of r_a - r_b, nearest periodic image; z = 0 in 2D."""
+    rx = minimum_image(pos[a, 0] - pos[b, 0], periods[0])
+    ry = minimum_image(pos[a, 1] - pos[b, 1], periods[1])
+    rz = 0.0
+    if len(periods) == 3:
+        rz = minimum_image(pos[a, 2] - pos[b, 2], periods[-1])
+    return rx, ry, rz, math.sqrt(rx * rx + ry * ry + rz * rz)
+
+
+@njit(cache=True, inline="always")
+def third(array, i, periods):
+    """array[i, 2] in 3D, 0 in 2D."""
+    if len(periods) == 3:
+        return array[i, 2]
+    return 0.0
+
+
+@njit(cache=True, inline="always")
+def kernel_norm(sigma, h, periods):
+    """sigma_dim / h^dim."""
+    if len(periods) == 3:
+        return sigma / (h * h * h)
+    return sigma / (h * h)
 
 
 @njit(cache=True, inline="always")
@@ -52,159 +77,188 @@ def density_from_pressure(p, rho0, c0, gamma, tait):
     return rho0 + p / (c0 * c0)
 
 
-@njit(parallel=True, cache=True, fastmath=PAIR_MATH)
-def summation_density(pos, n_fluid, offsets, neighbours, mass, kcode, h, sigma, support,
-                      length, height, rho0, c0, gamma, tait, rho, p, inv_rho, p_over_rho2):
-    """rho_a = sum_b m W_ab, self term included (Monaghan 1992), then the equation of state."""
-    norm = sigma / (h * h)
-    inv_h = 1.0 / h
-    self_term = mass * norm * shape(kcode, 0.0)
-    for a in prange(n_fluid):
-        total = 0.0
-        for k in range(offsets[a], offsets[a + 1]):
-            b = neighbours[k]
-            q = separation(pos, a, b, length, height)[2] * inv_h
-            if q < support:
-                total += shape(kcode, q)
-        rho[a] = self_term + mass * norm * total
-        state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2)
-
-
-@njit(parallel=True, cache=True)
-def continuity_rate(pos, vel, n_fluid, offsets, neighbours, mass, kcode, h, sigma, support,
-                    length, height, drho):
-    """drho_a/dt = sum_b m (v_a - v_b) . grad_a W_ab; walls move with the wall (at rest)."""
-    norm = sigma / (h * h * h)
-    for a in prange(n_fluid):
-        total = 0.0
-        for k in range(offsets[a], offsets[a + 1]):
-            b = neighbours[k]
-            rx, ry, r = separation(pos, a, b, length, height)
-            q = r / h
-            if q < support and r > 0.0:
-                vbx, vby = (vel[b, 0], vel[b, 1]) if b < n_fluid else (0.0, 0.0)
-                f = mass * norm * shape_derivative(kcode, q) / r
-                total += f * ((vel[a, 0] - vbx) * rx + (vel[a, 1] - vby) * ry)
-        drho[a] = total
-
-
-@njit(parallel=True, cache=True)
-def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, kcode, h,
-                      sigma, support, length, height, force_x, force_y, rho0, c0, gamma, tait,
-                      inv_rho, p_over_rho2):
-    """Wall pressure, density and mirrored velocity from the fluid (Adami et al. 2012, eqs 22, 27).
-
-    p_w = (sum_f p_f W_wf + g . sum_f rho_f r_wf W_wf) / sum_f W_wf with g the body force
-    (the walls do not accelerate); v_w = -sum_f v_f W_wf / sum_f W_wf (wall at rest).
-    """
-    norm = sigma / (h * h)
-    for w in prange(n_fluid, n_total):
-        weight = 0.0
-        pressure = 0.0
-        head = 0.0
-        ux = 0.0
-        uy = 0.0
-        for k in range(offsets[w], offsets[w + 1]):
-            f = neighbours[k]
-            rx, ry, r = separation(pos, w, f, length, height)
-            q = r / h
-            if q < support:
-                wf = norm * shape(kcode, q)
-                weight += wf
-                pressure += p[f] * wf
-                head += rho[f] * (force_x * rx + force_y * ry) * wf
-                ux += vel[f, 0] * wf
-                uy += vel[f, 1] * wf
-        if weight > 0.0:
-            p[w] = (pressure + head) / weight
-            vel[w, 0] = -ux / weight
-            vel[w, 1] = -uy / weight
-        else:
-            p[w] = 0.0
-            vel[w, 0] = 0.0
-            vel[w, 1] = 0.0
-        rho[w] = density_from_pressure(p[w], rho0, c0, gamma, tait)
-        inv_rho[w] = 1.0 / rho[w]
-        p_over_rho2[w] = p[w] * inv_rho[w] * inv_rho[w]
-
-
-@njit(parallel=True, cache=True, fastmath=PAIR_MATH)
-def accelerations(pos, vel, inv_rho, p_over_rho2, n_fluid, offsets, neighbours, wall_depth,
-                  half_width, mass, kcode, h, sigma, support, length, height, nu, eta2, force_x,
-                  force_y, alpha, c0, morris_walls, beta_max, correction, moment, acc):
-    """Pressure gradient, laminar viscosity, artificial viscosity and body force.
-
-    Pressure: -sum_b m (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab (thesis eq. 1.36).
-    Viscosity: sum_b m (mu_a + mu_b)/(rho_a rho_b) r_ab.grad_a W_ab/(r^2 + eta^2) v_ab
-    (Morris, Fox & Zhu 1997, eq. 8), with mu = rho nu so the fluid has exactly nu.
-    Morris walls: v_ab = min(beta_max, 1 + d_b/d_a) v_a, the linear extrapolation of the
-    velocity through zero at the wall (Morris 1997, sect. 3.2); otherwise the wall
-    velocity is the Adami mirror value stored in vel.
-    Artificial viscosity: Monaghan 1992, thesis eq. 1.45.
-    Laplacian correction: the viscous pair term is scaled by (c_a + c_b)/2 (c_a for a wall
-    neighbour), where c = 1 / moment and moment_a = sum_b V_b (-r dW/dr) r^2/(r^2+eta^2) / 2
-    equals 1 for an exact quadrature of the kernel (the trace of the Laplacian
-    renormalisation of Fatehi & Manzari 2011). ``moment`` is written for the next step;
-    an all-ones ``correction`` switches the correction off.
-    """
-    norm = sigma / (h * h * h)
-    inv_h = 1.0 / h
-    for a in prange(n_fluid):
-        ax = 0.0
-        ay = 0.0
-        second_moment = 0.0
-        ya = pos[a, 1]
-        ua = vel[a, 0]
-        va = vel[a, 1]
-        pa = p_over_rho2[a]
-        inv_rho_a = inv_rho[a]
-        ca = correction[a]
-        for k in range(offsets[a], offsets[a + 1]):
-            b = neighbours[k]
-            rx, ry, r = separation(pos, a, b, length, height)
-            r2 = rx * rx + ry * ry
-            q = r * inv_h
-            if q >= support or r == 0.0:
-                continue
-            dwdr = norm * shape_derivative(kcode, q)
-            smoothed = r * dwdr / (r2 + eta2)  # r_ab . grad W / (r^2 + eta^2)
-            second_moment -= inv_rho[b] * smoothed * r2
-            if b < n_fluid:
-                scale = 0.5 * (ca + correction[b])
-                vx = ua - vel[b, 0]
-                vy = va - vel[b, 1]
-            else:
-                scale = ca
-                if morris_walls:
-                    depth_a = (half_width - ya) if pos[b, 1] > 0.0 else (ya + half_width)
-                    beta = min(beta_max, 1.0 + wall_depth[b - n_fluid] / max(depth_a, 1e-300))
-                    vx = beta * ua
-                    vy = beta * va
-                else:
-                    vx = ua - vel[b, 0]
-                    vy = va - vel[b, 1]
-            pressure = -(pa + p_over_rho2[b]) * dwdr / r
-            viscous = scale * nu * (inv_rho_a + inv_rho[b]) * smoothed
-            ax += pressure * rx + viscous * vx
-            ay += pressure * ry + viscous * vy
-            if alpha > 0.0:
-                vr = vx * rx + vy * ry
-                if vr < 0.0:
-                    mu_ab = h * vr / (r2 + 0.01 * h * h)
-                    pi_ab = -alpha * c0 * mu_ab * 2.0 / (1.0 / inv_rho_a + 1.0 / inv_rho[b])
-                    ax -= pi_ab * dwdr * rx / r
-                    ay -= pi_ab * dwdr * ry / r
-        acc[a, 0] = force_x + mass * ax
-        acc[a, 1] = force_y + mass * ay
-        moment[a] = 0.5 * mass * second_moment
-
-
 @njit(cache=True, inline="always")
 def state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2):
     """Pressure from the equation of state and the per-particle factors of the pair loop."""
     p[a] = pressure_from_density(rho[a], rho0, c0, gamma, tait)
     inv_rho[a] = 1.0 / rho[a]
     p_over_rho2[a] = p[a] * inv_rho[a] * inv_rho[a]
+
+
+@njit(parallel=True, cache=True, fastmath=PAIR_MATH)
+def summation_density(pos, n_fluid, offsets, neighbours, mass, kcode, h, sigma, support,
+                      periods, rho0, c0, gamma, tait, rho, p, inv_rho, p_over_rho2):
+    """rho_a = sum_b m_b W_ab, self term included (Monaghan 1992), then the equation of state."""
+    norm = kernel_norm(sigma, h, periods)
+    inv_h = 1.0 / h
+    self_shape = shape(kcode, 0.0)
+    for a in prange(n_fluid):
+        total = mass[a] * self_shape
+        for k in range(offsets[a], offsets[a + 1]):
+            b = neighbours[k]
+            q = separation(pos, a, b, periods)[3] * inv_h
+            if q < support:
+                total += mass[b] * shape(kcode, q)
+        rho[a] = norm * total
+        state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2)
+
+
+@njit(parallel=True, cache=True)
+def continuity_rate(pos, vel, n_fluid, offsets, neighbours, mass, wall_velocity, kcode, h,
+                    sigma, support, periods, drho):
+    """drho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab (Monaghan 1992); a wall neighbour
+    moves with its wall surface (Adami et al. 2012)."""
+    norm = kernel_norm(sigma, h, periods) / h
+    for a in prange(n_fluid):
+        total = 0.0
+        for k in range(offsets[a], offsets[a + 1]):
+            b = neighbours[k]
+            rx, ry, rz, r = separation(pos, a, b, periods)
+            q = r / h
+            if q < support and r > 0.0:
+                if b < n_fluid:
+                    vx, vy, vz = vel[b, 0], vel[b, 1], third(vel, b, periods)
+                else:
+                    w = b - n_fluid
+                    vx, vy, vz = (wall_velocity[w, 0], wall_velocity[w, 1],
+                                  third(wall_velocity, w, periods))
+                f = mass[b] * norm * shape_derivative(kcode, q) / r
+                total += f * ((vel[a, 0] - vx) * rx + (vel[a, 1] - vy) * ry
+                              + (third(vel, a, periods) - vz) * rz)
+        drho[a] = total
+
+
+@njit(parallel=True, cache=True)
+def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, wall_velocity,
+                      kcode, h, sigma, support, periods, force, rho0, c0, gamma, tait,
+                      inv_rho, p_over_rho2):
+    """Wall pressure, density and mirrored velocity from the fluid (Adami et al. 2012, eqs 22, 27).
+
+    p_w = (sum_f p_f W_wf + g . sum_f rho_f r_wf W_wf) / sum_f W_wf with g the body force
+    (walls move at constant velocity); v_w = 2 u_wall - sum_f v_f W_wf / sum_f W_wf.
+    """
+    norm = kernel_norm(sigma, h, periods)
+    three = len(periods) == 3
+    for w in prange(n_fluid, n_total):
+        weight = 0.0
+        pressure = 0.0
+        head = 0.0
+        ux = 0.0
+        uy = 0.0
+        uz = 0.0
+        for k in range(offsets[w], offsets[w + 1]):
+            f = neighbours[k]
+            rx, ry, rz, r = separation(pos, w, f, periods)
+            q = r / h
+            if q < support:
+                wf = norm * shape(kcode, q)
+                weight += wf
+                pressure += p[f] * wf
+                head += rho[f] * (force[0] * rx + force[1] * ry + force[-1] * rz) * wf  # rz = 0 in 2D
+                ux += vel[f, 0] * wf
+                uy += vel[f, 1] * wf
+                uz += third(vel, f, periods) * wf
+        s = w - n_fluid
+        if weight > 0.0:
+            p[w] = (pressure + head) / weight
+            vel[w, 0] = 2.0 * wall_velocity[s, 0] - ux / weight
+            vel[w, 1] = 2.0 * wall_velocity[s, 1] - uy / weight
+            if three:
+                vel[w, 2] = 2.0 * wall_velocity[s, 2] - uz / weight
+        else:
+            p[w] = 0.0
+            for c in range(len(periods)):
+                vel[w, c] = wall_velocity[s, c]
+        rho[w] = density_from_pressure(p[w], rho0, c0, gamma, tait)
+        inv_rho[w] = 1.0 / rho[w]
+        p_over_rho2[w] = p[w] * inv_rho[w] * inv_rho[w]
+
+
+@njit(parallel=True, cache=True, fastmath=PAIR_MATH)
+def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighbours,
+                  wall_normal, wall_distance, wall_velocity, kcode, h, sigma, support, periods,
+                  nu, eta2, force, alpha, c0, morris_walls, beta_max, correction, moment, acc):
+    """Pressure gradient, laminar viscosity, artificial viscosity and body force.
+
+    Pressure: -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab (thesis eq. 1.36).
+    Viscosity: sum_b m_b (mu_a + mu_b)/(rho_a rho_b) r_ab.grad_a W_ab/(r^2 + eta^2) v_ab
+    (Morris, Fox & Zhu 1997, eq. 8), with mu = rho nu so the fluid has exactly nu.
+    Morris walls: v_ab = min(beta_max, 1 + d_b/d_a) (v_a - u_wall), the linear extrapolation
+    through the wall velocity at the wall surface (Morris 1997, sect. 3.2); d_a is the
+    distance of a to the wall's tangent plane at b, d_a = -n_b . r_ab - d_b, so curved
+    walls need no other data. Otherwise the wall velocity is the Adami mirror value in vel.
+    Artificial viscosity: Monaghan 1992, thesis eq. 1.45.
+    Laplacian correction: the viscous pair term is scaled by (c_a + c_b)/2 (c_a for a wall
+    neighbour), where c = 1 / moment and moment_a = sum_b V_b (-r dW/dr) r^2/(r^2+eta^2) / dim
+    equals 1 for an exact quadrature of the kernel (the trace of the Laplacian
+    renormalisation of Fatehi & Manzari 2011). ``moment`` is written for the next step;
+    an all-ones ``correction`` switches the correction off.
+    """
+    norm = kernel_norm(sigma, h, periods) / h
+    inv_h = 1.0 / h
+    three = len(periods) == 3
+    inv_dim = 1.0 / len(periods)
+    for a in prange(n_fluid):
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        second_moment = 0.0
+        ua = vel[a, 0]
+        va = vel[a, 1]
+        wa = third(vel, a, periods)
+        pa = p_over_rho2[a]
+        inv_rho_a = inv_rho[a]
+        ca = correction[a]
+        for k in range(offsets[a], offsets[a + 1]):
+            b = neighbours[k]
+            rx, ry, rz, r = separation(pos, a, b, periods)
+            r2 = r * r
+            q = r * inv_h
+            if q >= support or r == 0.0:
+                continue
+            dwdr = norm * shape_derivative(kcode, q)
+            smoothed = r * dwdr / (r2 + eta2)  # r_ab . grad W / (r^2 + eta^2)
+            mb = mass[b]
+            second_moment -= mb * inv_rho[b] * smoothed * r2
+            if b < n_fluid:
+                scale = 0.5 * (ca + correction[b])
+                vx = ua - vel[b, 0]
+                vy = va - vel[b, 1]
+                vz = wa - third(vel, b, periods)
+            else:
+                scale = ca
+                w = b - n_fluid
+                if morris_walls:
+                    nx, ny, nz = wall_normal[w, 0], wall_normal[w, 1], third(wall_normal, w, periods)
+                    depth_b = wall_distance[w]
+                    depth_a = -(nx * rx + ny * ry + nz * rz) - depth_b
+                    beta = min(beta_max, 1.0 + depth_b / max(depth_a, 1e-300))
+                    vx = beta * (ua - wall_velocity[w, 0])
+                    vy = beta * (va - wall_velocity[w, 1])
+                    vz = beta * (wa - third(wall_velocity, w, periods))
+                else:
+                    vx = ua - vel[b, 0]
+                    vy = va - vel[b, 1]
+                    vz = wa - third(vel, b, periods)
+            pressure = -mb * (pa + p_over_rho2[b]) * dwdr / r
+            viscous = mb * scale * nu * (inv_rho_a + inv_rho[b]) * smoothed
+            ax += pressure * rx + viscous * vx
+            ay += pressure * ry + viscous * vy
+            az += pressure * rz + viscous * vz
+            if alpha > 0.0:
+                vr = vx * rx + vy * ry + vz * rz
+                if vr < 0.0:
+                    mu_ab = h * vr / (r2 + 0.01 * h * h)
+                    pi_ab = -alpha * c0 * mu_ab * 2.0 / (1.0 / inv_rho_a + 1.0 / inv_rho[b])
+                    f = -mb * pi_ab * dwdr / r
+                    ax += f * rx
+                    ay += f * ry
+                    az += f * rz
+        acc[a, 0] = force[0] + ax
+        acc[a, 1] = force[1] + ay
+        if three:
+            acc[a, 2] = force[-1] + az
+        moment[a] = inv_dim * second_moment
 
 
 @njit(parallel=True, cache=True)
@@ -215,47 +269,55 @@ def equation_of_state(rho, n_fluid, rho0, c0, gamma, tait, p, inv_rho, p_over_rh
 
 @njit(cache=True)
 def kick(vel, acc, n_fluid, half_dt):
+    dim = vel.shape[1]
     for a in range(n_fluid):
-        vel[a, 0] += half_dt * acc[a, 0]
-        vel[a, 1] += half_dt * acc[a, 1]
+        for c in range(dim):
+            vel[a, c] += half_dt * acc[a, c]
 
 
 @njit(cache=True)
-def kick_drift(pos, vel, acc, n_fluid, dt, length, height, half_width, reference):
-    """Half kick, full drift and periodic wrap; returns the largest displacement since
-    ``reference`` (the positions at the last neighbour-list build)."""
+def kick_drift(pos, vel, predicted, acc, n_fluid, dt, periods, reference):
+    """Half kick, full drift, periodic wrap along every periodic axis, and the predicted
+    end-of-step velocity v + dt/2 a for the velocity-dependent forces of the next force
+    pass. Returns the largest displacement since ``reference`` (the positions at the
+    last neighbour-list build)."""
     largest = 0.0
+    dim = pos.shape[1]
     for a in range(n_fluid):
-        vel[a, 0] += 0.5 * dt * acc[a, 0]
-        vel[a, 1] += 0.5 * dt * acc[a, 1]
-        x = pos[a, 0] + dt * vel[a, 0]
-        y = pos[a, 1] + dt * vel[a, 1]
-        x -= length * math.floor(x / length)
-        if height > 0.0:
-            y = (y + half_width) - height * math.floor((y + half_width) / height) - half_width
-        pos[a, 0] = x
-        pos[a, 1] = y
-        dx = minimum_image(x - reference[a, 0], length)
-        dy = minimum_image(y - reference[a, 1], height)
-        largest = max(largest, dx * dx + dy * dy)
+        moved = 0.0
+        for c in range(dim):
+            half = vel[a, c] + 0.5 * dt * acc[a, c]
+            vel[a, c] = half
+            predicted[a, c] = half + 0.5 * dt * acc[a, c]
+            x = pos[a, c] + dt * half
+            period = periods[c]
+            if period > 0.0:
+                x -= period * math.floor(x / period)
+                if x >= period:  # floor rounding can leave x == period
+                    x -= period
+            pos[a, c] = x
+            d = minimum_image(x - reference[a, c], period)
+            moved += d * d
+        largest = max(largest, moved)
     return math.sqrt(largest)
 
 
 @njit(cache=True)
-def health(pos, vel, rho, n_fluid, rho0, half_width, walls):
-    """(non-finite?, max |rho/rho0 - 1|, max speed, fluid particle outside the walls?)."""
+def health(vel, rho, pos, n_fluid, rho0):
+    """(non-finite?, max |rho/rho0 - 1|, max speed)."""
     nonfinite = False
-    crossed = False
     worst_density = 0.0
     fastest = 0.0
+    dim = vel.shape[1]
     for a in range(n_fluid):
-        speed2 = vel[a, 0] * vel[a, 0] + vel[a, 1] * vel[a, 1]
-        if not (math.isfinite(speed2) and math.isfinite(rho[a])
-                and math.isfinite(pos[a, 0]) and math.isfinite(pos[a, 1])):
+        speed2 = 0.0
+        finite = math.isfinite(rho[a])
+        for c in range(dim):
+            speed2 += vel[a, c] * vel[a, c]
+            finite = finite and math.isfinite(pos[a, c])
+        if not (finite and math.isfinite(speed2)):
             nonfinite = True
             continue
         worst_density = max(worst_density, abs(rho[a] / rho0 - 1.0))
         fastest = max(fastest, speed2)
-        if walls and abs(pos[a, 1]) > half_width:
-            crossed = True
-    return nonfinite, worst_density, math.sqrt(fastest), crossed
+    return nonfinite, worst_density, math.sqrt(fastest)

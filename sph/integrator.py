@@ -1,8 +1,9 @@
-"""Time step and the kick-drift-kick (velocity Verlet) update."""
+"""Time step and the kick-drift-kick update, second order for velocity-dependent forces."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections import Counter
+from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
@@ -22,26 +23,27 @@ def stable_time_step(h, c0, v_max, force, nu, dt_factor):
 
 @dataclass
 class System:
-    """Particle arrays (fluid first, then walls) and the constants the loops need."""
-    pos: np.ndarray
+    """Particle arrays (fluid first, then walls) and the constants the loops need.
+
+    ``vel`` is the particle velocity; ``vforce`` the velocity the forces see: the
+    predicted end-of-step velocity for the fluid, the wall model's value for walls.
+    """
+    pos: np.ndarray  # (n, dim)
     vel: np.ndarray
-    acc: np.ndarray
     rho: np.ndarray
-    p: np.ndarray
-    drho: np.ndarray
-    wall_depth: np.ndarray
+    mass: np.ndarray  # (n,)
+    wall_normal: np.ndarray  # (n_wall, dim) unit, from the fluid into the wall
+    wall_distance: np.ndarray  # (n_wall,) behind the wall surface, m
+    wall_velocity: np.ndarray  # (n_wall, dim) velocity of the wall surface
     n_fluid: int
-    mass: float
+    periods: tuple  # per axis, 0 = not periodic
     kcode: int
     h: float
     sigma: float
     support: float  # in units of h
-    length: float
-    height: float
-    half_width: float
     nu: float
     eta2: float  # absolute, m^2
-    force: float
+    force: tuple  # body force per axis
     rho0: float
     c0: float
     gamma: float
@@ -49,91 +51,104 @@ class System:
     alpha: float
     summation: bool
     morris_walls: bool
-    walls: bool
     skin: float  # m
     corrected: bool  # Laplacian correction of the viscous term
     nlist: neighbours.NeighbourList | None = None
     rebuilds: int = 0
-    correction: np.ndarray | None = None  # 1 / moment of the previous force pass
-    moment: np.ndarray | None = None
-    inv_rho: np.ndarray | None = None
-    p_over_rho2: np.ndarray | None = None
+    calls: Counter = field(default_factory=Counter)  # loop name -> calls, to check lean runs
 
     def __post_init__(self):
-        self.correction = np.ones(self.n_total)
-        self.moment = np.ones(self.n_total)
+        n, dim = self.pos.shape
+        self.acc = np.zeros((n, dim))
+        self.vforce = self.vel.copy()
+        self.p = np.zeros(n)
+        self.drho = np.zeros(n)
+        self.correction = np.ones(n)
+        self.moment = np.ones(n)
         self.inv_rho = 1.0 / self.rho
-        self.p_over_rho2 = np.zeros(self.n_total)
+        self.p_over_rho2 = np.zeros(n)
+        self.periods = tuple(float(x) for x in self.periods)
+        self.force = tuple(float(x) for x in self.force)
 
     @property
     def n_total(self) -> int:
         return len(self.rho)
 
+    @property
+    def dim(self) -> int:
+        return self.pos.shape[1]
+
     def update_neighbours(self):
         """Build the Verlet list (kick_drift tells when particles moved half the skin)."""
         self.nlist = neighbours.build(self.pos, self.n_fluid, self.support * self.h + self.skin,
-                                      self.length, self.height)
+                                      self.periods)
         self.rebuilds += 1
 
+    def _common(self):
+        return (self.kcode, self.h, self.sigma, self.support, self.periods)
+
     def compute_forces(self):
-        """Density (summation), pressure, wall extrapolation and accelerations at the current state."""
+        """Density (summation), pressure, wall extrapolation and accelerations at the current
+        positions and the force velocity ``vforce``."""
         nl = self.nlist
-        common = (self.kcode, self.h, self.sigma, self.support, self.length, self.height)
         eos = (self.rho0, self.c0, self.gamma, self.tait)
         if self.summation:
             equations.summation_density(self.pos, self.n_fluid, nl.offsets, nl.neighbours,
-                                        self.mass, *common, *eos, self.rho, self.p,
+                                        self.mass, *self._common(), *eos, self.rho, self.p,
                                         self.inv_rho, self.p_over_rho2)
+            self.calls["summation_density"] += 1
         else:
             equations.equation_of_state(self.rho, self.n_fluid, *eos, self.p, self.inv_rho,
                                         self.p_over_rho2)
         if self.n_total > self.n_fluid:
-            equations.extrapolate_walls(self.pos, self.vel, self.rho, self.p, self.n_fluid,
-                                        self.n_total, nl.offsets, nl.neighbours, *common,
-                                        self.force, 0.0, *eos, self.inv_rho,
-                                        self.p_over_rho2)
-        equations.accelerations(self.pos, self.vel, self.inv_rho, self.p_over_rho2, self.n_fluid,
-                                nl.offsets, nl.neighbours, self.wall_depth, self.half_width,
-                                self.mass,
-                                *common, self.nu, self.eta2, self.force, 0.0, self.alpha,
+            equations.extrapolate_walls(self.pos, self.vforce, self.rho, self.p, self.n_fluid,
+                                        self.n_total, nl.offsets, nl.neighbours,
+                                        self.wall_velocity, *self._common(), self.force, *eos,
+                                        self.inv_rho, self.p_over_rho2)
+            self.calls["extrapolate_walls"] += 1
+        equations.accelerations(self.pos, self.vforce, self.inv_rho, self.p_over_rho2,
+                                self.mass, self.n_fluid, nl.offsets, nl.neighbours,
+                                self.wall_normal, self.wall_distance, self.wall_velocity,
+                                *self._common(), self.nu, self.eta2, self.force, self.alpha,
                                 self.c0, self.morris_walls, WALL_BETA_MAX, self.correction,
                                 self.moment, self.acc)
+        self.calls["accelerations"] += 1
         if self.corrected:
             np.divide(1.0, self.moment[: self.n_fluid], out=self.correction[: self.n_fluid])
 
     def step(self, dt):
-        """One kick-drift-kick step; forces use the half-step velocity."""
+        """One kick-drift-kick step whose forces see the predicted end-of-step velocity
+        v_n + dt a_n, so the velocity update is Heun's (trapezoidal) rule, second order
+        also for the viscous term (plain KDK evaluates it at the half-step velocity and
+        is first order there)."""
         n = self.n_fluid
-        moved = equations.kick_drift(self.pos, self.vel, self.acc, n, dt, self.length,
-                                     self.height, self.half_width, self.nlist.reference)
+        moved = equations.kick_drift(self.pos, self.vel, self.vforce, self.acc, n, dt,
+                                     self.periods, self.nlist.reference)
         if moved >= 0.5 * self.skin:
             self.update_neighbours()
         if not self.summation:
             nl = self.nlist
             equations.continuity_rate(self.pos, self.vel, n, nl.offsets, nl.neighbours,
-                                      self.mass, self.kcode, self.h, self.sigma, self.support,
-                                      self.length, self.height, self.drho)
+                                      self.mass, self.wall_velocity, *self._common(), self.drho)
             self.rho[:n] += dt * self.drho[:n]
         self.compute_forces()
         equations.kick(self.vel, self.acc, n, 0.5 * dt)
 
     def health(self):
-        return equations.health(self.pos, self.vel, self.rho, self.n_fluid, self.rho0,
-                                self.half_width, self.walls)
+        return equations.health(self.vel, self.rho, self.pos, self.n_fluid, self.rho0)
 
     def interactions(self) -> int:
         """Directed fluid-particle pairs inside the kernel support (what one force pass evaluates)."""
         nl = self.nlist
         return int(_count_inside(self.pos, self.n_fluid, nl.offsets, nl.neighbours,
-                                 self.support * self.h, self.length, self.height))
+                                 self.support * self.h, self.periods))
 
 
 @njit(cache=True)
-def _count_inside(pos, n_fluid, offsets, nbrs, radius, length, height):
+def _count_inside(pos, n_fluid, offsets, nbrs, radius, periods):
     count = 0
     for a in range(n_fluid):
         for k in range(offsets[a], offsets[a + 1]):
-            b = nbrs[k]
-            if equations.separation(pos, a, b, length, height)[2] < radius:
+            if equations.separation(pos, a, nbrs[k], periods)[3] < radius:
                 count += 1
     return count

@@ -12,28 +12,29 @@ import xarray as xr
 from . import __version__
 from .params import PARAMETERS
 
-# name: (dims, units, long_name)
+# name: (dims, units, long_name); "profile" is renamed to the scene's profile coordinate
+AXES = "xyz"
 VARIABLES = {
     "error_l2": (("time",), "1", "relative L2 velocity error over fluid particles"),
-    "error_max": (("time",), "1", "maximum velocity error divided by v0"),
+    "error_max": (("time",), "1", "maximum velocity error divided by the reference speed"),
     "error_thesis": (("time",), "1", "mean relative error of the binned profile (thesis metric)"),
-    "velocity_profile": (("time", "y"), "m s-1", "binned x velocity across the channel"),
-    "velocity_profile_exact": (("time", "y"), "m s-1",
-                               "analytic x velocity averaged over the same particles"),
+    "velocity_profile": (("time", "profile"), "m s-1", "binned x velocity along the profile"),
+    "velocity_profile_exact": (("time", "profile"), "m s-1",
+                               "exact x velocity averaged over the same particles"),
     "mean_velocity_x": (("time",), "m s-1", "mean x velocity of the fluid"),
     "max_density_deviation": (("time",), "1", "maximum |rho/rho0 - 1| over the fluid"),
     "snapshot_time": (("snapshot",), "s", "time of the particle snapshot"),
-    "position_x": (("snapshot", "particle"), "m", "fluid particle x position"),
-    "position_y": (("snapshot", "particle"), "m", "fluid particle y position"),
-    "velocity_x": (("snapshot", "particle"), "m s-1", "fluid particle x velocity"),
-    "velocity_y": (("snapshot", "particle"), "m s-1", "fluid particle y velocity"),
+    **{f"position_{c}": (("snapshot", "particle"), "m", f"fluid particle {c} position")
+       for c in AXES},
+    **{f"velocity_{c}": (("snapshot", "particle"), "m s-1", f"fluid particle {c} velocity")
+       for c in AXES},
     "density": (("snapshot", "particle"), "kg m-3", "fluid particle density"),
     "pressure": (("snapshot", "particle"), "Pa", "fluid particle pressure"),
-    "wall_position_x": (("wall_particle",), "m", "wall particle x position"),
-    "wall_position_y": (("wall_particle",), "m", "wall particle y position"),
+    **{f"wall_position_{c}": (("wall_particle",), "m", f"wall particle {c} position")
+       for c in AXES},
 }
 DERIVED_UNITS = {"dx": "m", "h": "m", "support_radius": "m", "segment_length": "m", "dt": "s",
-                 "c0": "m s-1", "divergence_time": "s",
+                 "c0": "m s-1", "divergence_time": "s", "reference_speed": "m s-1",
                  "wall_seconds": "s"}
 
 
@@ -50,45 +51,47 @@ def attribute(value):
     return value
 
 
-def to_dataset(records, snapshots, edges, wall_position, params, derived) -> xr.Dataset:
+def to_dataset(records, snapshots, scene, params, derived) -> xr.Dataset:
     time = np.array([r["time"] for r in records], dtype=float)
-    n_bins = len(edges) - 1
+    dim = scene.dim
     n_fluid = len(snapshots[0]["position"]) if snapshots else 0
 
     def series(name):
         return np.array([r[name] for r in records], dtype=float).reshape(len(records))
 
-    def profiles(name):
-        return np.array([r[name] for r in records], dtype=float).reshape(len(records), n_bins)
-
     def snap(field, column=None):
         values = [s[field] if column is None else s[field][:, column] for s in snapshots]
         return np.array(values, dtype=float).reshape(len(snapshots), n_fluid)
 
-    data = {
-        "error_l2": series("error_l2"), "error_max": series("error_max"),
-        "error_thesis": series("error_thesis"), "velocity_profile": profiles("velocity_profile"),
-        "velocity_profile_exact": profiles("velocity_profile_exact"),
-        "mean_velocity_x": series("mean_velocity_x"),
-        "max_density_deviation": series("max_density_deviation"),
-        "snapshot_time": np.array([s["time"] for s in snapshots], dtype=float),
-        "position_x": snap("position", 0), "position_y": snap("position", 1),
-        "velocity_x": snap("velocity", 0), "velocity_y": snap("velocity", 1),
-        "density": snap("density"), "pressure": snap("pressure"),
-        "wall_position_x": wall_position[:, 0], "wall_position_y": wall_position[:, 1],
-    }
-    ds = xr.Dataset(
-        {name: (VARIABLES[name][0], values, {"units": VARIABLES[name][1],
-                                             "long_name": VARIABLES[name][2]})
-         for name, values in data.items()},
-        coords={
-            "time": ("time", time, {"units": "s", "long_name": "simulated time",
-                                    "standard_name": "time"}),
-            "y": ("y", 0.5 * (edges[1:] + edges[:-1]),
-                  {"units": "m", "long_name": "profile bin centre across the channel"}),
-        })
+    data = {name: series(name) for name in
+            ("error_l2", "error_max", "error_thesis", "mean_velocity_x", "max_density_deviation")}
+    data["snapshot_time"] = np.array([s["time"] for s in snapshots], dtype=float)
+    for k in range(dim):
+        data[f"position_{AXES[k]}"] = snap("position", k)
+        data[f"velocity_{AXES[k]}"] = snap("velocity", k)
+        data[f"wall_position_{AXES[k]}"] = scene.wall_position[:, k]
+    data["density"], data["pressure"] = snap("density"), snap("pressure")
+    variables = {name: (VARIABLES[name][0], values, {"units": VARIABLES[name][1],
+                                                     "long_name": VARIABLES[name][2]})
+                 for name, values in data.items()}
+    coords = {"time": ("time", time, {"units": "s", "long_name": "simulated time",
+                                      "standard_name": "time"})}
+    profile = scene.profile
+    if profile is not None:
+        bins = len(profile.edges) - 1
+        for name in ("velocity_profile", "velocity_profile_exact"):
+            values = np.array([r[name] for r in records], dtype=float).reshape(len(records), bins)
+            dims = tuple(profile.name if d == "profile" else d for d in VARIABLES[name][0])
+            variables[name] = (dims, values, {"units": VARIABLES[name][1],
+                                              "long_name": VARIABLES[name][2]})
+        coords[profile.name] = (profile.name, 0.5 * (profile.edges[1:] + profile.edges[:-1]),
+                                {"units": "m", "long_name": profile.long_name})
+    for name, (units, long_name) in scene.extra_variables.items():
+        variables[name] = (("time",), series(name), {"units": units, "long_name": long_name})
+    ds = xr.Dataset(variables, coords=coords)
     ds.attrs.update({name: attribute(params[name]) for name in PARAMETERS})
     ds.attrs.update({name: attribute(value) for name, value in derived.items()})
+    ds.attrs["profile_coordinate"] = profile.name if profile is not None else ""
     ds.attrs["units_of_attributes"] = "; ".join(
         [f"{n}: {p.unit}" for n, p in PARAMETERS.items() if p.unit != "-"]
         + [f"{n}: {u}" for n, u in DERIVED_UNITS.items()])

@@ -1,38 +1,52 @@
-"""Measurements at output times: the binned velocity profile and three errors."""
+"""Measurements at output times: the errors against the scene's exact solution, the
+binned velocity profile along the scene's profile coordinate and the scene's own
+extra quantities."""
 from __future__ import annotations
 
 import numpy as np
 
-from .analytic import poiseuille_velocity
 
-
-def bin_edges(half_width: float, bins: int) -> np.ndarray:
-    return np.linspace(-half_width, half_width, bins + 1)
-
-
-def measure(position, velocity, t, half_width, nu, body_force, v0, edges):
-    """Profile across y and the errors against the analytic series at time t.
+def measure(system, scene, t: float) -> dict:
+    """One output record.
 
     error_l2: ||v - v_exact|| / ||v_exact|| over fluid particles (primary metric);
-    error_max: max |v - v_exact| / v0;
-    error_thesis: mean over bins of |u_bin - u_exact,bin| / |u_exact,bin| (the thesis's
-    section measurement, here over the whole periodic segment since the flow is uniform in x).
-    Each bin's exact value is the analytic velocity averaged over the same particles.
+    error_max: max |v - v_exact| / reference speed;
+    error_thesis: mean over profile bins of |u_bin - u_exact,bin| / |u_exact,bin| (the
+    thesis's section measurement, over the whole periodic segment since the flow is
+    uniform along it). Each bin's exact value is the exact velocity averaged over the
+    same particles. Without an exact solution the errors are NaN (the file says why).
     """
-    y = position[:, 1]
-    exact = poiseuille_velocity(y, t, half_width, nu, body_force)
-    dev_x, dev_y = velocity[:, 0] - exact, velocity[:, 1]
-    dev2 = dev_x**2 + dev_y**2
-    norm = np.sqrt(np.sum(exact**2))
-    error_l2 = np.sqrt(np.sum(dev2)) / norm if norm > 0 else np.nan
-    error_max = np.sqrt(dev2.max()) / v0
-    which = np.clip(np.searchsorted(edges, y, side="right") - 1, 0, len(edges) - 2)
+    n = system.n_fluid
+    pos, vel, mass = system.pos[:n], system.vel[:n], system.mass[:n]
+    record = {"time": t, "mean_velocity_x": float(vel[:, 0].mean()),
+              "max_density_deviation": float(np.abs(system.rho[:n] / system.rho0 - 1).max())}
+    if scene.exact_velocity is None:
+        exact = np.full_like(vel, np.nan)
+        record.update(error_l2=np.nan, error_max=np.nan)
+    else:
+        exact = scene.exact_velocity(pos, t)
+        deviation2 = np.sum((vel - exact) ** 2, axis=1)
+        norm = np.sqrt(np.sum(exact**2))
+        record["error_l2"] = float(np.sqrt(deviation2.sum()) / norm) if norm > 0 else np.nan
+        record["error_max"] = float(np.sqrt(deviation2.max()) / scene.reference_speed)
+    record["error_thesis"] = np.nan
+    if scene.profile is not None:
+        record.update(_profile(scene.profile, pos, vel, exact))
+    if scene.extra_measures is not None:
+        record.update(scene.extra_measures(pos, vel, mass, t))
+    return record
+
+
+def _profile(profile, pos, vel, exact) -> dict:
+    edges = profile.edges
+    coordinate = profile.coordinate(pos)
+    which = np.clip(np.searchsorted(edges, coordinate, side="right") - 1, 0, len(edges) - 2)
     count = np.bincount(which, minlength=len(edges) - 1).astype(float)
+    component = profile.component
     with np.errstate(invalid="ignore", divide="ignore"):
-        profile = np.bincount(which, velocity[:, 0], minlength=len(edges) - 1) / count
-        profile_exact = np.bincount(which, exact, minlength=len(edges) - 1) / count
-        relative = np.abs(profile - profile_exact) / np.abs(profile_exact)
+        values = np.bincount(which, vel[:, component], minlength=len(edges) - 1) / count
+        values_exact = np.bincount(which, exact[:, component], minlength=len(edges) - 1) / count
+        relative = np.abs(values - values_exact) / np.abs(values_exact)
     relative = relative[np.isfinite(relative)]
-    error_thesis = relative.mean() if relative.size else np.nan
-    return dict(error_l2=error_l2, error_max=error_max, error_thesis=error_thesis,
-                velocity_profile=profile, velocity_profile_exact=profile_exact)
+    return dict(error_thesis=float(relative.mean()) if relative.size else np.nan,
+                velocity_profile=values, velocity_profile_exact=values_exact)

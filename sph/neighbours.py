@@ -24,25 +24,26 @@ class NeighbourList:
         return int(self.offsets[-1])
 
 
-def build(position: np.ndarray, n_fluid: int, radius: float, length: float, height: float
-          ) -> NeighbourList:
+def build(position: np.ndarray, n_fluid: int, radius: float, periods) -> NeighbourList:
     """All fluid-fluid and fluid-wall pairs closer than ``radius``.
 
-    x is periodic with period ``length``; y is periodic with ``height`` when it is
-    positive (no walls) and bounded otherwise. Wall-wall pairs are never needed.
+    Axis k is periodic with period ``periods[k]`` when it is positive and bounded
+    otherwise. Wall-wall pairs are never needed.
     """
-    x = np.mod(position[:, 0], length)
-    x[x >= length] -= length
-    if height > 0:
-        y = np.mod(position[:, 1], height)
-        y[y >= height] -= height
-        box = [length, height]
-    else:
-        # a box far larger than the extent makes the y wrap-around unreachable
-        low, extent = position[:, 1].min(), np.ptp(position[:, 1])
-        y = position[:, 1] - low
-        box = [length, 4 * (extent + radius) + 1e-300]
-    tree = cKDTree(np.column_stack([x, y]), boxsize=box)
+    columns, box = [], []
+    for k, period in enumerate(periods):
+        coordinate = position[:, k]
+        if period > 0:
+            wrapped = np.mod(coordinate, period)
+            wrapped[wrapped >= period] -= period
+            columns.append(wrapped)
+            box.append(period)
+        else:
+            # a box far larger than the extent makes the wrap-around unreachable
+            low, extent = coordinate.min(), np.ptp(coordinate)
+            columns.append(coordinate - low)
+            box.append(4 * (extent + radius) + 1e-300)
+    tree = cKDTree(np.column_stack(columns), boxsize=box)
     pairs = tree.query_pairs(radius, output_type="ndarray")
     pairs = pairs[(pairs[:, 0] < n_fluid) | (pairs[:, 1] < n_fluid)]
     source = np.concatenate([pairs[:, 0], pairs[:, 1]])

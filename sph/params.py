@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 KERNELS = ("gaussian", "quadratic", "cubic", "quintic", "wendland")
-SCENES = ("poiseuille",)
+SCENES = ("poiseuille", "pipe", "couette", "taylor_green")
 LAYOUTS = ("lattice", "box_symmetric", "box_nonsymmetric", "random")
 
 

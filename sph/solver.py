@@ -1,4 +1,9 @@
-"""Run one case: parameters in, xarray Dataset out."""
+"""Run one case: parameters in, xarray Dataset out.
+
+The solver reads a :class:`sph.scenes.Scene` and runs only what it needs: the
+dimension comes from its periodic box, wall loops only when it has wall
+particles, the body force only where it is not zero.
+"""
 from __future__ import annotations
 
 import math
@@ -8,6 +13,7 @@ from typing import Callable
 import numpy as np
 
 from . import io, kernels, measure, scenes
+from .equations import density_from_pressure
 from .integrator import System, stable_time_step
 from .params import parameter_hash, validate
 
@@ -17,45 +23,69 @@ Progress = Callable[[float, float, int, int], None]  # (simulated t, t_end, step
 def plan(params: dict) -> dict:
     """Validated parameters plus the derived quantities, without simulating."""
     p = validate(params)
-    g = scenes.resolve_geometry(p)
+    g = scenes.geometry(p)
     kernel = kernels.get(p["kernel"])
-    d = p["diameter"] / 2
-    force = p["body_force"] if p["body_force"] is not None else 2 * p["viscosity"] * p["v0"] / d**2
-    c0 = p["sound_speed_factor"] * p["v0"]
-    dt_max = stable_time_step(g["h"], c0, p["v0"], force, p["viscosity"], p["dt_factor"])
+    force = max(abs(f) for f in g["body_force"])
+    v_ref = g["reference_speed"]
+    c0 = p["sound_speed_factor"] * v_ref
+    dt_max = stable_time_step(g["h"], c0, v_ref, force, p["viscosity"], p["dt_factor"])
     steps_per_output = max(1, math.ceil(p["output_interval"] / dt_max * (1 - 1e-12)))
     outputs = int(math.floor(p["t_end"] / p["output_interval"] * (1 + 1e-12)))
-    fluid = g["particles_across"] * g["particles_along"]
-    wall = 2 * g["wall_layers"] * g["particles_along"]
-    neighbours_estimate = math.pi * (g["support_radius"] / g["dx"]) ** 2
-    return dict(params=p, **g, fluid_particles=fluid, wall_particles=wall, body_force=force,
-                c0=c0, dt=p["output_interval"] / steps_per_output,
+    fluid, wall = g["fluid_particles"], g["wall_particles"]
+    return dict(params=p, **g, c0=c0, dt=p["output_interval"] / steps_per_output,
                 steps_per_output=steps_per_output, output_times=outputs,
-                steps=outputs * steps_per_output, reynolds=p["v0"] * p["diameter"] / p["viscosity"],
-                kernel_source=kernel.source,
-                estimated_pair_interactions=int(fluid * neighbours_estimate))
+                steps=outputs * steps_per_output,
+                reynolds=v_ref * p["diameter"] / p["viscosity"], kernel_source=kernel.source,
+                estimated_pair_interactions=int(fluid * g["neighbours_estimate"]))
 
 
 def build_system(info: dict) -> tuple[System, scenes.Scene]:
     p = info["params"]
     scene = scenes.build(p)
     kernel = kernels.get(p["kernel"])
-    n_fluid, n_wall = len(scene.fluid_position), len(scene.wall_position)
-    n = n_fluid + n_wall
+    n_fluid, dim = scene.fluid_position.shape
     pos = np.concatenate([scene.fluid_position, scene.wall_position]).astype(np.float64)
+    n = len(pos)
+    vel = np.zeros((n, dim))
+    if scene.initial_velocity is not None:
+        vel[:n_fluid] = scene.initial_velocity
+    rho = np.full(n, p["density"])
+    tait = p["eos"] == "tait"
+    if scene.initial_pressure is not None:
+        rho[:n_fluid] = [density_from_pressure(x, p["density"], info["c0"], p["gamma"], tait)
+                         for x in scene.initial_pressure]
+    h = scene.sizes["h"]
     system = System(
-        pos=np.ascontiguousarray(pos), vel=np.zeros((n, 2)), acc=np.zeros((n, 2)),
-        rho=np.full(n, p["density"]), p=np.zeros(n), drho=np.zeros(n),
-        wall_depth=scene.wall_normal_distance.astype(np.float64), n_fluid=n_fluid,
-        mass=scene.mass, kcode=kernel.code, h=scene.h, sigma=kernel.sigma[2],
-        support=kernel.support, length=scene.length, height=scene.height,
-        half_width=scene.half_width, nu=p["viscosity"], eta2=p["eta2"] * scene.h**2,
-        force=info["body_force"], rho0=p["density"], c0=info["c0"], gamma=p["gamma"],
-        tait=p["eos"] == "tait", alpha=p["artificial_viscosity"],
+        pos=np.ascontiguousarray(pos), vel=vel, rho=rho,
+        mass=np.concatenate([scene.fluid_mass, scene.wall_mass]).astype(np.float64),
+        wall_normal=np.ascontiguousarray(scene.wall_normal, dtype=np.float64),
+        wall_distance=np.ascontiguousarray(scene.wall_distance, dtype=np.float64),
+        wall_velocity=np.ascontiguousarray(scene.wall_velocity, dtype=np.float64),
+        n_fluid=n_fluid, periods=scene.periods, kcode=kernel.code, h=h,
+        sigma=kernel.sigma[dim], support=kernel.support, nu=p["viscosity"],
+        eta2=p["eta2"] * h**2, force=scene.body_force, rho0=p["density"], c0=info["c0"],
+        gamma=p["gamma"], tait=tait, alpha=p["artificial_viscosity"],
         summation=p["density_method"] == "summation",
-        morris_walls=p["wall_velocity"] == "morris", walls=p["walls"],
-        skin=p["neighbour_skin"] * scene.dx, corrected=p["laplacian_correction"])
+        morris_walls=p["wall_velocity"] == "morris",
+        skin=p["neighbour_skin"] * scene.sizes["dx"], corrected=p["laplacian_correction"])
     return system, scene
+
+
+def start(system: System, scene_density: bool = False) -> None:
+    """Neighbour list and the forces of the initial state. Every density method starts
+    from the kernel-summed density, except that the continuity equation starts from the
+    scene's own density (``scene_density``: the one of its initial pressure)."""
+    system.update_neighbours()
+    summation = system.summation
+    initial = system.rho.copy()
+    system.summation = True
+    system.compute_forces()
+    if system.corrected:  # the first step too uses the correction of its own configuration
+        system.compute_forces()
+    system.summation = summation
+    if scene_density and not summation:
+        system.rho[:] = initial
+        system.compute_forces()
 
 
 def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # noqa: F821
@@ -67,17 +97,10 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
     numba.set_num_threads(min(p["threads"], numba.config.NUMBA_NUM_THREADS))
     started = clock.perf_counter()
     system, scene = build_system(info)
-    system.update_neighbours()
-    summation = system.summation
-    system.summation = True  # every method starts from the kernel-summed density
-    system.compute_forces()
-    if system.corrected:  # the first step too uses the correction of its own configuration
-        system.compute_forces()
-    system.summation = summation
+    start(system, scene_density=scene.initial_pressure is not None)
     interactions = system.interactions()
 
     dt, per_output = info["dt"], info["steps_per_output"]
-    edges = measure.bin_edges(scene.half_width, p["profile_bins"] or scene.particles_across)
     records, snapshots = [], []
     status, reason, failed_at, failed_step = "completed", "", math.nan, -1
     step = 0
@@ -85,7 +108,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         for _ in range(per_output):
             system.step(dt)
             step += 1
-            problem = _divergence(system, p)
+            problem = _divergence(system, scene, p, info)
             if problem:
                 status, reason, failed_at, failed_step = "diverged", problem, step * dt, step
                 break
@@ -94,13 +117,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         if status == "diverged":
             break
         t = k * per_output * dt
-        n = system.n_fluid
-        record = measure.measure(system.pos[:n], system.vel[:n], t, scene.half_width,
-                                 p["viscosity"], info["body_force"], p["v0"], edges)
-        record["time"] = t
-        record["mean_velocity_x"] = float(system.vel[:n, 0].mean())
-        record["max_density_deviation"] = float(np.abs(system.rho[:n] / p["density"] - 1).max())
-        records.append(record)
+        records.append(measure.measure(system, scene, t))
         # first and latest output; the latest is the last one reached if the run diverges
         if snapshots:
             snapshots[1:] = [_snapshot(system, t)]
@@ -108,31 +125,35 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
             snapshots.append(_snapshot(system, t))
     derived = {key: info[key] for key in (
         "dx", "h", "support_radius", "particles_along", "segment_length", "fluid_particles",
-        "wall_particles", "dt", "c0", "reynolds")}
+        "wall_particles", "dt", "c0", "reynolds", "dim")}
     derived.update(
         steps=step, mean_neighbours=interactions / system.n_fluid,
-        pair_interactions_per_step=interactions,
+        pair_interactions_per_step=interactions, reference_speed=scene.reference_speed,
         neighbour_rebuilds=system.rebuilds, status=status, divergence_reason=reason,
         divergence_time=failed_at, divergence_step=failed_step,
+        exact_solution=scene.exact_source if scene.exact_velocity else "",
+        no_exact_reason=scene.no_exact_reason,
         wall_seconds=clock.perf_counter() - started, params_hash=parameter_hash(p))
+    sizes = scene.sizes
     resolved = dict(p, particles=p["particles"] or system.n_fluid,
-                    particles_across=scene.particles_across, h_over_dx=scene.h / scene.dx,
-                    smoothing_length=scene.h, body_force=info["body_force"],
-                    wall_layers=scene.wall_layers,
-                    profile_bins=p["profile_bins"] or scene.particles_across)
-    return io.to_dataset(records, snapshots, edges, scene.wall_position, resolved, derived)
+                    particles_across=sizes["particles_across"],
+                    h_over_dx=sizes["h"] / sizes["dx"], smoothing_length=sizes["h"],
+                    body_force=scene.body_force[0], wall_layers=sizes["wall_layers"],
+                    profile_bins=len(scene.profile.edges) - 1 if scene.profile else None)
+    return io.to_dataset(records, snapshots, scene, resolved, derived)
 
 
-def _divergence(system: System, p: dict) -> str:
-    nonfinite, density, speed, crossed = system.health()
+def _divergence(system: System, scene: scenes.Scene, p: dict, info: dict) -> str:
+    nonfinite, density, speed = system.health()
     if nonfinite:
         return "non-finite value"
     if density > p["density_tolerance"]:
         return f"density deviation {density:.3g} > density_tolerance {p['density_tolerance']:g}"
-    if crossed:
+    if scene.escaped is not None and scene.escaped(system.pos[: system.n_fluid]):
         return "fluid particle crossed a wall"
-    if speed > p["speed_bound"] * p["v0"]:
-        return f"speed {speed:.3g} m/s > speed_bound x v0 = {p['speed_bound'] * p['v0']:.3g} m/s"
+    bound = p["speed_bound"] * scene.reference_speed
+    if speed > bound:
+        return f"speed {speed:.3g} m/s > speed_bound x reference speed = {bound:.3g} m/s"
     return ""
 
 

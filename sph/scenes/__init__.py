@@ -1,0 +1,75 @@
+"""Scenes: everything particular to one flow, one module each.
+
+A scene module provides ``geometry(p)`` (sizes, forcing and reference speed from
+the parameters, cheap: no particle arrays) and ``build(p)`` (a :class:`Scene`
+with particles, per-wall-particle data, forcing, the exact solution and what to
+measure). The solver core reads only the :class:`Scene`; it knows no geometry.
+"""
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..params import SCENES as SCENE_NAMES
+
+#: per-particle exact velocity (n, dim) at the positions (n, dim) and time t
+ExactVelocity = Callable[[np.ndarray, float], np.ndarray]
+
+
+@dataclass
+class Profile:
+    """What the measurement bins over: a coordinate of the particle positions."""
+    name: str  # dimension name in the output: "y" or "r"
+    long_name: str
+    coordinate: Callable[[np.ndarray], np.ndarray]  # positions (n, dim) -> (n,)
+    edges: np.ndarray  # bin edges, m
+    component: int = 0  # velocity component the profile shows
+
+
+@dataclass
+class Scene:
+    name: str
+    periods: tuple  # period per axis, 0 = not periodic
+    fluid_position: np.ndarray  # (n, dim) m
+    fluid_mass: np.ndarray  # (n,) kg (per unit depth in 2D)
+    wall_position: np.ndarray  # (n_wall, dim)
+    wall_mass: np.ndarray  # (n_wall,)
+    wall_normal: np.ndarray  # (n_wall, dim) unit, pointing from the fluid into the wall
+    wall_distance: np.ndarray  # (n_wall,) distance behind the wall surface, m
+    wall_velocity: np.ndarray  # (n_wall, dim) velocity of the wall surface, m s-1
+    body_force: tuple  # per axis, m s-2
+    reference_speed: float  # steady centre-line or wall speed, m s-1 (scales c0, error_max)
+    exact_velocity: ExactVelocity | None  # None: no exact solution, see no_exact_reason
+    exact_source: str
+    profile: Profile | None
+    escaped: Callable[[np.ndarray], bool] | None  # did a fluid particle leave the domain?
+    sizes: dict  # dx, h, particles_across, ... (become netCDF attributes)
+    initial_velocity: np.ndarray | None = None  # (n, dim); None = at rest
+    initial_pressure: np.ndarray | None = None  # (n,); None = zero
+    no_exact_reason: str = ""
+    extra_measures: Callable | None = None  # (pos, vel, mass, t) -> {name: float}
+    extra_variables: dict = field(default_factory=dict)  # name -> (units, long_name)
+
+    @property
+    def dim(self) -> int:
+        return len(self.periods)
+
+
+def module(name: str):
+    """The scene module of that name (imported on first use)."""
+    if name not in SCENE_NAMES:
+        raise KeyError(f"unknown scene {name!r}; known: {', '.join(SCENE_NAMES)}")
+    return importlib.import_module(f".{name}", __name__)
+
+
+def geometry(p: dict) -> dict:
+    """Cheap sizes of the case (no particle arrays)."""
+    return module(p["scene"]).geometry(p)
+
+
+def build(p: dict) -> Scene:
+    return module(p["scene"]).build(p)
+
