@@ -112,3 +112,63 @@ def test_pipe_flux_ratio_is_the_integrated_profile(tau):
 def test_pipe_rejects_negative_time():
     with pytest.raises(ValueError):
         pipe.velocity(RADII, -1.0, R, NU, F_PIPE)
+
+
+# --- impulsively started plane Couette flow (Morris, Fox & Zhu 1997, eq. 22) --------------
+from scipy.special import erfc  # noqa: E402
+
+from sph.analytic import couette  # noqa: E402
+
+U = 2.5e-5
+T_GAP = (2 * D) ** 2 / NU  # viscous time of the gap
+
+
+def test_couette_zero_at_start_inside_the_gap():
+    u = couette.velocity(Y, 0.0, D, NU, U)
+    assert np.all(u[:-1] == 0.0) and u[-1] == U
+
+
+def test_couette_steady_limit():
+    t = 5 * T_GAP  # slowest mode exp(-pi^2 5) ~ 4e-22
+    np.testing.assert_allclose(couette.velocity(Y, t, D, NU, U),
+                               couette.steady_velocity(Y, D, U), atol=1e-12 * U)
+    assert couette.steady_velocity(0.0, D, U) == pytest.approx(U / 2)
+
+
+def test_couette_no_slip_at_both_walls():
+    for tau in (1e-6, 1e-3, 0.05, 1.0):
+        u = couette.velocity(np.array([-D, D]), tau * T_GAP, D, NU, U)
+        assert abs(u[0]) < 1e-10 * U and u[1] == pytest.approx(U, abs=1e-10 * U)
+
+
+@pytest.mark.parametrize("tau", [0.005, 0.05, 0.3])
+def test_couette_pde_residual(tau):
+    """u_t = nu u_yy by central differences, h = 1e-3 D in y and 1e-4 t in t. The shear layer
+    is ~sqrt(nu t) thick, so both sides scale as U / t and the Taylor error h^2 u_yyyy / 12 is
+    ~h^2 / (12 nu t) ~ 4e-6 of that at tau = 0.005 (measured 1e-6); rounding and the 1e-12 U
+    truncation amplified by 1/h^2 are smaller: 1e-5 U / t has margin."""
+    t, y = tau * T_GAP, np.linspace(-0.9 * D, 0.9 * D, 19)
+    dt, dy = 1e-4 * t, 1e-3 * D
+
+    def u(y_, t_):
+        return couette.velocity(y_, t_, D, NU, U)
+
+    u_t = (u(y, t + dt) - u(y, t - dt)) / (2 * dt)
+    u_yy = (u(y + dy, t) - 2 * u(y, t) + u(y - dy, t)) / dy**2
+    np.testing.assert_allclose(u_t, NU * u_yy, atol=1e-5 * U / t)
+
+
+def test_couette_early_time_is_stokes_first_problem():
+    # near the moving wall and before the shear layer (~sqrt(nu t)) reaches the far wall the
+    # gap is a half space: u = U erfc((d - y) / (2 sqrt(nu t))) (Stokes 1851; Batchelor 1967,
+    # section 4.3); the reflection from y = -d is erfc(>= 9) < 1e-36 here. tau = 1e-4 needs
+    # ~170 terms of a 1/n series: this checks the small-t truncation.
+    t = 1e-4 * T_GAP
+    y = D - np.linspace(0.0, 0.1, 11) * 2 * D
+    np.testing.assert_allclose(couette.velocity(y, t, D, NU, U),
+                               U * erfc((D - y) / (2 * np.sqrt(NU * t))), rtol=0, atol=1e-11 * U)
+
+
+def test_couette_warns_when_the_term_cap_is_too_small():
+    with pytest.warns(RuntimeWarning, match="truncated"):
+        couette.velocity(Y, 1e-14 * T_GAP, D, NU, U)
