@@ -172,3 +172,67 @@ def test_couette_early_time_is_stokes_first_problem():
 def test_couette_warns_when_the_term_cap_is_too_small():
     with pytest.warns(RuntimeWarning, match="truncated"):
         couette.velocity(Y, 1e-14 * T_GAP, D, NU, U)
+
+
+# --- decaying Taylor-Green vortex (Taylor & Green 1937) -----------------------------------
+from sph.analytic import taylor_green as tg  # noqa: E402
+
+L, RHO = 1e-3, 1000.0
+T_TG = L**2 / NU
+
+
+@pytest.mark.parametrize("tau", [0.0, 0.003, 0.02])
+def test_taylor_green_navier_stokes_residual(tau):
+    """u_t + (u.grad) u = -grad p / rho + nu lap u and div u = 0 by central differences
+    (h = 1e-3 L; dt = 1e-3 of the decay time; the formula holds for t < 0 too). V_TG gives
+    Re = V L / nu = 10, so advection/pressure (~k V^2) and viscous (~nu k^2 V) terms are of the
+    same order; the Taylor errors are ~(k h)^2 / 6 ~ 7e-6 of a term: 1e-4 of the largest."""
+    V_TG = 10 * NU / L
+    t = tau * T_TG
+    x, y = np.meshgrid(np.linspace(0.03, 0.97, 9) * L, np.linspace(0.05, 0.95, 7) * L)
+    h, dt = 1e-3 * L, 1e-3 / (8 * np.pi**2) * T_TG
+
+    def vel(x_, y_, t_):
+        return np.array(tg.velocity(x_, y_, t_, L, NU, V_TG))
+
+    def p(x_, y_):
+        return tg.pressure(x_, y_, t, L, NU, V_TG, RHO)
+
+    w = vel(x, y, t)
+    w_t = (vel(x, y, t + dt) - vel(x, y, t - dt)) / (2 * dt)
+    w_x = (vel(x + h, y, t) - vel(x - h, y, t)) / (2 * h)
+    w_y = (vel(x, y + h, t) - vel(x, y - h, t)) / (2 * h)
+    lap = (vel(x + h, y, t) + vel(x - h, y, t) + vel(x, y + h, t) + vel(x, y - h, t)
+           - 4 * w) / h**2
+    grad_p = np.array([(p(x + h, y) - p(x - h, y)) / (2 * h), (p(x, y + h) - p(x, y - h)) / (2 * h)])
+    advection = w[0] * w_x + w[1] * w_y
+    residual = w_t + advection + grad_p / RHO - NU * lap
+    scale = max(np.max(np.abs(advection)), np.max(np.abs(NU * lap)))
+    assert scale > 0.1 * 2 * np.pi * V_TG**2 / L * tg.decay_factor(t, L, NU) ** 2
+    assert np.max(np.abs(residual)) < 1e-4 * scale
+    assert np.max(np.abs(w_x[0] + w_y[1])) < 1e-9 * V_TG / L  # divergence: exact up to rounding
+
+
+def test_taylor_green_energy_ratio_is_the_box_integral():
+    # the mean of |u|^2 on a uniform periodic grid is exact for these few Fourier modes
+    x, y = np.meshgrid(np.arange(32) * L / 32, np.arange(32) * L / 32)
+
+    def energy(t):
+        u, v = tg.velocity(x, y, t, L, NU, V0)
+        return np.mean(u**2 + v**2)
+
+    assert energy(0.0) == pytest.approx(V0**2 / 2, rel=1e-12)
+    for tau in (0.0, 0.01, 0.05):
+        t = tau * T_TG
+        assert tg.kinetic_energy_ratio(t, L, NU) == pytest.approx(energy(t) / energy(0.0),
+                                                                   rel=1e-12)
+        assert tg.kinetic_energy_ratio(t, L, NU) == pytest.approx(tg.decay_factor(t, L, NU) ** 2)
+    assert tg.decay_factor(1.0 / (8 * np.pi**2) * T_TG, L, NU) == pytest.approx(np.exp(-1.0))
+
+
+def test_taylor_green_is_periodic_and_has_zero_mean_pressure():
+    x, y = np.meshgrid(np.arange(16) * L / 16, np.arange(16) * L / 16)
+    t = 0.01 * T_TG
+    np.testing.assert_allclose(tg.velocity(x + L, y - L, t, L, NU, V0),
+                               tg.velocity(x, y, t, L, NU, V0), atol=1e-12 * V0)
+    assert abs(np.mean(tg.pressure(x, y, t, L, NU, V0, RHO))) < 1e-12 * RHO * V0**2

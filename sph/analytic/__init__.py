@@ -7,8 +7,8 @@ measurement code and older callers use ``from sph.analytic import poiseuille_vel
 """
 from __future__ import annotations
 
-from . import couette, pipe, poiseuille
+from . import couette, pipe, poiseuille, taylor_green
 from .poiseuille import poiseuille_velocity, steady_velocity
 
-__all__ = ["couette", "pipe", "poiseuille", "poiseuille_velocity",
+__all__ = ["couette", "pipe", "poiseuille", "taylor_green", "poiseuille_velocity",
            "steady_velocity"]
