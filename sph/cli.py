@@ -1,4 +1,4 @@
-"""Command line: ``python -m sph run | params | schema | bench``."""
+"""Command line: ``python -m sph run | params | schema | bench | export``."""
 from __future__ import annotations
 
 import argparse
@@ -101,6 +101,18 @@ def command_bench(args) -> int:
     return 0
 
 
+def command_export(args) -> int:
+    from .export import ExportError, export_vtu
+
+    try:
+        written = export_vtu(args.case, args.vtu)
+    except ExportError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    print(f"[sph] wrote {len(written)} files -> {written[-1]}", file=sys.stderr)
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m sph", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -121,6 +133,11 @@ def main(argv=None) -> int:
     bench_parser.add_argument("--repeats", type=int, default=5)
     bench_parser.add_argument("--steps", type=int, default=200, help="steps per repeat")
     bench_parser.set_defaults(handler=command_bench)
+    export_parser = sub.add_parser("export", help="particle snapshots as .vtu files for ParaView")
+    export_parser.add_argument("case", help="case netCDF file")
+    export_parser.add_argument("--vtu", required=True, metavar="DIR",
+                               help="directory for the .vtu files and the .pvd time series")
+    export_parser.set_defaults(handler=command_export)
     args = parser.parse_args(argv)
     try:
         return args.handler(args)
