@@ -204,7 +204,8 @@ def test_taylor_green_navier_stokes_residual(tau):
     w_y = (vel(x, y + h, t) - vel(x, y - h, t)) / (2 * h)
     lap = (vel(x + h, y, t) + vel(x - h, y, t) + vel(x, y + h, t) + vel(x, y - h, t)
            - 4 * w) / h**2
-    grad_p = np.array([(p(x + h, y) - p(x - h, y)) / (2 * h), (p(x, y + h) - p(x, y - h)) / (2 * h)])
+    grad_p = np.array([(p(x + h, y) - p(x - h, y)) / (2 * h),
+                       (p(x, y + h) - p(x, y - h)) / (2 * h)])
     advection = w[0] * w_x + w[1] * w_y
     residual = w_t + advection + grad_p / RHO - NU * lap
     scale = max(np.max(np.abs(advection)), np.max(np.abs(NU * lap)))

@@ -42,7 +42,7 @@ def test_files_read_back_equal_the_case(tmp_path, three_d):
 
     def column(name, index=None):
         if name not in ds:
-            return np.zeros(ds.sizes["particle"] if index is not None else ds.sizes["wall_particle"])
+            return np.zeros(ds.sizes["wall_particle" if index is None else "particle"])
         return ds[name].values if index is None else ds[name].values[index]
 
     for index in range(3):

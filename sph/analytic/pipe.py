@@ -26,7 +26,10 @@ MAX_TERMS = 50_000
 
 @lru_cache(maxsize=1)
 def _modes():
-    """The first MAX_TERMS zeros of J0 and the coefficients 8 / (lambda^3 J1(lambda)) (~0.1 s once)."""
+    """The first MAX_TERMS zeros of J0 and the coefficients 8 / (lambda^3 J1(lambda)).
+
+    Computed once (~0.1 s).
+    """
     lam = jn_zeros(0, MAX_TERMS)
     return lam, 8.0 / (lam**3 * j1(lam))
 
