@@ -174,19 +174,42 @@ def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, w
         p_over_rho2[w] = p[w] * inv_rho[w] * inv_rho[w]
 
 
+MIRROR, LINEAR, QUADRATIC = 0, 1, 2  # wall velocity models, see accelerations
+WALL_MODELS = {"adami": MIRROR, "morris": LINEAR, "quadratic": QUADRATIC}
+
+
+@njit(cache=True, inline="always")
+def quadratic_difference(du, g, depth_a, depth_b, curvature):
+    """v_a - v_b for a wall particle b from the wall-normal quadratic u(s) = u_w + a s + b s^2
+    (s = distance into the fluid) through u_a at s = d_a, with the curvature fixed by the
+    momentum balance at a wall moving at constant velocity (Du/Dt = 0 there, so
+    nu lap u = -F_t, and lap u = u_ss - k u_s for a field that varies along the normal of
+    a wall of curvature k): b = (k a - F_t/nu) / 2. Exact for the steady and start-up
+    Poiseuille, pipe and Couette profiles up to their cubic terms; the wall-parallel
+    pressure gradient, zero in those flows, is neglected."""
+    slope = (du + 0.5 * g * depth_a * depth_a) / (depth_a * (1.0 + 0.5 * curvature * depth_a))
+    bend = 0.5 * (curvature * slope - g)
+    return du + slope * depth_b - bend * depth_b * depth_b
+
+
 @njit(parallel=True, cache=True, fastmath=PAIR_MATH)
 def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighbours,
-                  wall_normal, wall_distance, wall_velocity, kcode, h, sigma, support, periods,
-                  nu, eta2, force, alpha, c0, morris_walls, beta_max, correction, moment, acc):
+                  wall_normal, wall_distance, wall_velocity, wall_curvature, wall_axis, kcode, h, sigma, support, periods,
+                  nu, eta2, force, alpha, c0, wall_model, beta_max, correction, moment, acc):
     """Pressure gradient, laminar viscosity, artificial viscosity and body force.
 
     Pressure: -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab (thesis eq. 1.36).
     Viscosity: sum_b m_b (mu_a + mu_b)/(rho_a rho_b) r_ab.grad_a W_ab/(r^2 + eta^2) v_ab
     (Morris, Fox & Zhu 1997, eq. 8), with mu = rho nu so the fluid has exactly nu.
-    Morris walls: v_ab = min(beta_max, 1 + d_b/d_a) (v_a - u_wall), the linear extrapolation
-    through the wall velocity at the wall surface (Morris 1997, sect. 3.2); d_a is the
-    distance of a to the wall's tangent plane at b, d_a = -n_b . r_ab - d_b, so curved
-    walls need no other data. Otherwise the wall velocity is the Adami mirror value in vel.
+    Wall velocity (``wall_model``): MIRROR uses the Adami mirror value stored in vel;
+    LINEAR: v_ab = (1 + d_b/d_a) (v_a - u_wall), the linear extrapolation through the wall
+    velocity at the wall surface (Morris 1997, sect. 3.2); QUADRATIC adds the wall-normal
+    curvature that the momentum balance prescribes at a no-slip wall (see
+    quadratic_difference). d_a is the
+    distance of a to b's wall surface: the tangent plane at b, d_a = -n_b . r_ab - d_b, or,
+    where b's wall is curved (curvature k_b > 0, concave towards the fluid, flat along
+    ``wall_axis``), the circle or cylinder of radius 1/k_b through b's foot point; d_a is
+    kept >= d_b / (beta_max - 1).
     Artificial viscosity: Monaghan 1992, thesis eq. 1.45.
     Laplacian correction: the viscous pair term is scaled by (c_a + c_b)/2 (c_a for a wall
     neighbour), where c = 1 / moment and moment_a = sum_b V_b (-r dW/dr) r^2/(r^2+eta^2) / dim
@@ -196,6 +219,7 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
     """
     norm = kernel_norm(sigma, h, periods) / h
     inv_h = 1.0 / h
+    inv_nu = 1.0 / nu
     three = len(periods) == 3
     inv_dim = 1.0 / len(periods)
     for a in prange(n_fluid):
@@ -228,18 +252,43 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
             else:
                 scale = ca
                 w = b - n_fluid
-                if morris_walls:
-                    nx, ny, nz = wall_normal[w, 0], wall_normal[w, 1], third(wall_normal, w, periods)
-                    depth_b = wall_distance[w]
-                    depth_a = -(nx * rx + ny * ry + nz * rz) - depth_b
-                    beta = min(beta_max, 1.0 + depth_b / max(depth_a, 1e-300))
-                    vx = beta * (ua - wall_velocity[w, 0])
-                    vy = beta * (va - wall_velocity[w, 1])
-                    vz = beta * (wa - third(wall_velocity, w, periods))
-                else:
+                if wall_model == MIRROR:
                     vx = ua - vel[b, 0]
                     vy = va - vel[b, 1]
                     vz = wa - third(vel, b, periods)
+                else:
+                    nx, ny, nz = wall_normal[w, 0], wall_normal[w, 1], third(wall_normal, w, periods)
+                    depth_b = wall_distance[w]
+                    curvature = wall_curvature[w]
+                    if curvature > 0.0:
+                        radius = 1.0 / curvature
+                        # a relative to the centre line: r_ab + (d_b + R) n_b, minus its axial part
+                        cx = rx + (depth_b + radius) * nx
+                        cy = ry + (depth_b + radius) * ny
+                        cz = rz + (depth_b + radius) * nz
+                        tx, ty, tz = wall_axis[w, 0], wall_axis[w, 1], third(wall_axis, w, periods)
+                        along = cx * tx + cy * ty + cz * tz
+                        cx -= along * tx
+                        cy -= along * ty
+                        cz -= along * tz
+                        depth_a = radius - math.sqrt(cx * cx + cy * cy + cz * cz)
+                    else:
+                        depth_a = -(nx * rx + ny * ry + nz * rz) - depth_b
+                    depth_a = max(depth_a, depth_b / (beta_max - 1.0))
+                    dux = ua - wall_velocity[w, 0]
+                    duy = va - wall_velocity[w, 1]
+                    duz = wa - third(wall_velocity, w, periods)
+                    if wall_model == LINEAR:
+                        beta = 1.0 + depth_b / depth_a
+                        vx, vy, vz = beta * dux, beta * duy, beta * duz
+                    else:
+                        normal_force = force[0] * nx + force[1] * ny + force[-1] * nz
+                        gx = (force[0] - normal_force * nx) * inv_nu
+                        gy = (force[1] - normal_force * ny) * inv_nu
+                        gz = (force[-1] - normal_force * nz) * inv_nu
+                        vx = quadratic_difference(dux, gx, depth_a, depth_b, curvature)
+                        vy = quadratic_difference(duy, gy, depth_a, depth_b, curvature)
+                        vz = quadratic_difference(duz, gz, depth_a, depth_b, curvature)
             pressure = -mb * (pa + p_over_rho2[b]) * dwdr / r
             viscous = mb * scale * nu * (inv_rho_a + inv_rho[b]) * smoothed
             ax += pressure * rx + viscous * vx

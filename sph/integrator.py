@@ -35,6 +35,8 @@ class System:
     wall_normal: np.ndarray  # (n_wall, dim) unit, from the fluid into the wall
     wall_distance: np.ndarray  # (n_wall,) behind the wall surface, m
     wall_velocity: np.ndarray  # (n_wall, dim) velocity of the wall surface
+    wall_curvature: np.ndarray  # (n_wall,) 1 / radius of a wall concave towards the fluid, 0 = flat
+    wall_axis: np.ndarray  # (n_wall, dim) direction along which a curved wall is flat (or 0)
     n_fluid: int
     periods: tuple  # per axis, 0 = not periodic
     kcode: int
@@ -50,11 +52,13 @@ class System:
     tait: bool
     alpha: float
     summation: bool
-    morris_walls: bool
+    wall_model: int  # equations.MIRROR, LINEAR or QUADRATIC
     skin: float  # m
     corrected: bool  # Laplacian correction of the viscous term
     nlist: neighbours.NeighbourList | None = None
     rebuilds: int = 0
+    mass_iterations: int = 0  # of the consistent-mass start (0 = masses as built)
+    mass_correction: float = 0.0  # largest relative change of a mass at the start
     calls: Counter = field(default_factory=Counter)  # loop name -> calls, to check lean runs
 
     def __post_init__(self):
@@ -109,8 +113,8 @@ class System:
         equations.accelerations(self.pos, self.vforce, self.inv_rho, self.p_over_rho2,
                                 self.mass, self.n_fluid, nl.offsets, nl.neighbours,
                                 self.wall_normal, self.wall_distance, self.wall_velocity,
-                                *self._common(), self.nu, self.eta2, self.force, self.alpha,
-                                self.c0, self.morris_walls, WALL_BETA_MAX, self.correction,
+                                self.wall_curvature, self.wall_axis, *self._common(), self.nu, self.eta2, self.force, self.alpha,
+                                self.c0, self.wall_model, WALL_BETA_MAX, self.correction,
                                 self.moment, self.acc)
         self.calls["accelerations"] += 1
         if self.corrected:

@@ -21,7 +21,7 @@ VARIABLES = {
     "velocity_profile": (("time", "profile"), "m s-1", "binned x velocity along the profile"),
     "velocity_profile_exact": (("time", "profile"), "m s-1",
                                "exact x velocity averaged over the same particles"),
-    "mean_velocity_x": (("time",), "m s-1", "mean x velocity of the fluid"),
+    "mean_velocity_x": (("time",), "m s-1", "mass-weighted mean x velocity of the fluid"),
     "max_density_deviation": (("time",), "1", "maximum |rho/rho0 - 1| over the fluid"),
     "snapshot_time": (("snapshot",), "s", "time of the particle snapshot"),
     **{f"position_{c}": (("snapshot", "particle"), "m", f"fluid particle {c} position")

@@ -23,12 +23,22 @@ class Kernel:
     code: int
     support: float  # cut-off radius / h
     sigma: dict  # dimension -> normalisation constant
-    # Default h/dx: every kernel reaches 2.4 dx (about 20 neighbours). With the Laplacian
-    # correction the error is set by the wall extrapolation across the support, so the
-    # smallest support that keeps a robust neighbour count is the most accurate (README).
+    # Default h/dx in 2D: every kernel reaches 2.4 dx (about 20 neighbours). With the
+    # Laplacian correction the error is set by the wall extrapolation across the support,
+    # so the smallest support that keeps a robust neighbour count is the most accurate
+    # (README). In 3D the support reaches 3 dx (about 110 neighbours): the pipe's ring
+    # layout needs the larger support to integrate the viscous term isotropically
+    # (quintic, pipe at 20 across: 0.20 % at h = 0.8 dx, 0.13 % at 1.0 dx, README).
     h_over_dx: float
     source: str
+    # Default dt_factor, from the largest stable one measured at 20 across with the
+    # second-order step: 2 for gaussian and quintic (default 1.5), 1.5 for quadratic
+    # (default 1), 1 for cubic and Wendland (1.5 diverges; default 1). The error then stays
+    # within 0.5 % of dt_factor 0.25's (README).
+    dt_factor: float = 1.0
 
+    def default_h_over_dx(self, dim: int) -> float:
+        return self.h_over_dx if dim < 3 else 3.0 / self.support
     def w(self, q):
         return _vectorised(shape, self.code, q)
 
@@ -58,13 +68,13 @@ KERNELS = {k.name: k for k in [
     Kernel("gaussian", 0, 3.0, {1: 1 / (math.sqrt(math.pi) * math.erf(3.0)),
                                 2: 1 / (math.pi * (1 - _E9)),
                                 3: 1 / (math.pi**1.5 * (math.erf(3.0) - 6 * _E9 / math.sqrt(math.pi)))},
-           0.8, "Monaghan 1992; thesis eq. 1.37 (with support 3h)"),
+           0.8, "Monaghan 1992; thesis eq. 1.37 (with support 3h)", 1.5),
     Kernel("quadratic", 1, 2.0, {1: 1.0, 2: 2 / math.pi, 3: 5 / (4 * math.pi)},
-           1.2, "Johnson, Stryk & Beissel 1996; thesis eq. 1.38"),
+           1.2, "Johnson, Stryk & Beissel 1996; thesis eq. 1.38", 1.0),
     Kernel("cubic", 2, 2.0, {1: 2 / 3, 2: 10 / (7 * math.pi), 3: 1 / math.pi},
            1.2, "Monaghan & Lattanzio 1985; thesis eq. 1.39"),
     Kernel("quintic", 3, 3.0, {1: 1 / 120, 2: 7 / (478 * math.pi), 3: 1 / (120 * math.pi)},
-           0.8, "Morris, Fox & Zhu 1997 quintic spline"),
+           0.8, "Morris, Fox & Zhu 1997 quintic spline", 1.5),
     Kernel("wendland", 4, 2.0, {1: 3 / 4, 2: 7 / (4 * math.pi), 3: 21 / (16 * math.pi)},
            1.2, "Wendland 1995 C2; thesis eq. 1.40 ('quintic')"),
 ]}

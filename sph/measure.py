@@ -18,7 +18,7 @@ def measure(system, scene, t: float) -> dict:
     """
     n = system.n_fluid
     pos, vel, mass = system.pos[:n], system.vel[:n], system.mass[:n]
-    record = {"time": t, "mean_velocity_x": float(vel[:, 0].mean()),
+    record = {"time": t, "mean_velocity_x": float(np.sum(mass * vel[:, 0]) / np.sum(mass)),
               "max_density_deviation": float(np.abs(system.rho[:n] / system.rho0 - 1).max())}
     if scene.exact_velocity is None:
         exact = np.full_like(vel, np.nan)

@@ -129,9 +129,11 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        exclusive_minimum=True),
     _P("laplacian_correction", True, "-", bool, "scale the viscous term so the kernel's "
        "discrete second moment is exact (see README 'Accuracy')"),
-    _P("wall_velocity", "morris", "-", str, "wall-particle velocity for the viscous term: "
+    _P("wall_velocity", "quadratic", "-", str, "wall-particle velocity for the viscous term: "
+       "wall-normal quadratic extrapolation with the curvature the momentum balance gives at "
+       "a no-slip wall (see sph.equations), "
        "per-pair linear extrapolation (Morris 1997) or Shepard mirror (Adami 2012)",
-       choices=("morris", "adami")),
+       choices=("quadratic", "morris", "adami")),
     _P("wall_layers", None, "-", int, "wall particle layers (null = enough for the kernel "
        "support)", 1, 50, nullable=True),
     _P("walls", True, "-", bool, "no-slip walls at y = +-D/2; false = periodic in y too"),
@@ -140,8 +142,13 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
     _P("t_end", 0.6, "s", float, "simulated time", 0.0, 1e4, exclusive_minimum=True),
     _P("output_interval", 0.01, "s", float, "time between measurements", 0.0, 1e4,
        exclusive_minimum=True),
-    _P("dt_factor", 1.0, "-", float, "time step / stable estimate "
-       "min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu)", 0.0, 100.0, exclusive_minimum=True),
+    _P("dt_factor", None, "-", float, "time step / stable estimate "
+       "min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu) (null = the kernel's default, "
+       "see sph.kernels)", 0.0, 100.0, exclusive_minimum=True, nullable=True),
+    _P("particle_mass", "consistent", "-", str, "fluid particle masses: consistent = scaled "
+       "until the initial summation density is rho0 at every particle (no start-up pressure "
+       "on rings, near curved walls or in disorder); lattice = rho0 x the particle's volume "
+       "on the ideal lattice", choices=("consistent", "lattice")),
     _P("layout", "lattice", "-", str, "initial particle layout (lattice = isotropic; the "
        "others are the thesis's)", choices=LAYOUTS),
     _P("jitter", 0.0, "-", float, "random displacement of each initial fluid particle, "

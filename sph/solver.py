@@ -12,7 +12,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import io, kernels, measure, scenes
+from . import equations, io, kernels, measure, scenes
 from .equations import density_from_pressure
 from .integrator import System, stable_time_step
 from .params import parameter_hash, validate
@@ -28,11 +28,12 @@ def plan(params: dict) -> dict:
     force = max(abs(f) for f in g["body_force"])
     v_ref = g["reference_speed"]
     c0 = p["sound_speed_factor"] * v_ref
-    dt_max = stable_time_step(g["h"], c0, v_ref, force, p["viscosity"], p["dt_factor"])
+    dt_factor = p["dt_factor"] if p["dt_factor"] is not None else kernel.dt_factor
+    dt_max = stable_time_step(g["h"], c0, v_ref, force, p["viscosity"], dt_factor)
     steps_per_output = max(1, math.ceil(p["output_interval"] / dt_max * (1 - 1e-12)))
     outputs = int(math.floor(p["t_end"] / p["output_interval"] * (1 + 1e-12)))
     fluid, wall = g["fluid_particles"], g["wall_particles"]
-    return dict(params=p, **g, c0=c0, dt=p["output_interval"] / steps_per_output,
+    return dict(params=p, **g, c0=c0, dt_factor=dt_factor, dt=p["output_interval"] / steps_per_output,
                 steps_per_output=steps_per_output, output_times=outputs,
                 steps=outputs * steps_per_output,
                 reynolds=v_ref * p["diameter"] / p["viscosity"], kernel_source=kernel.source,
@@ -61,23 +62,27 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         wall_normal=np.ascontiguousarray(scene.wall_normal, dtype=np.float64),
         wall_distance=np.ascontiguousarray(scene.wall_distance, dtype=np.float64),
         wall_velocity=np.ascontiguousarray(scene.wall_velocity, dtype=np.float64),
+        wall_curvature=np.ascontiguousarray(scene.wall_curvature, dtype=np.float64),
+        wall_axis=np.ascontiguousarray(scene.wall_axis, dtype=np.float64),
         n_fluid=n_fluid, periods=scene.periods, kcode=kernel.code, h=h,
         sigma=kernel.sigma[dim], support=kernel.support, nu=p["viscosity"],
         eta2=p["eta2"] * h**2, force=scene.body_force, rho0=p["density"], c0=info["c0"],
         gamma=p["gamma"], tait=tait, alpha=p["artificial_viscosity"],
         summation=p["density_method"] == "summation",
-        morris_walls=p["wall_velocity"] == "morris",
+        wall_model=equations.WALL_MODELS[p["wall_velocity"]],
         skin=p["neighbour_skin"] * scene.sizes["dx"], corrected=p["laplacian_correction"])
     return system, scene
 
 
-def start(system: System, scene_density: bool = False) -> None:
+def start(system: System, scene_density: bool = False, consistent_mass: bool = False) -> None:
     """Neighbour list and the forces of the initial state. Every density method starts
     from the kernel-summed density, except that the continuity equation starts from the
     scene's own density (``scene_density``: the one of its initial pressure)."""
     system.update_neighbours()
     summation = system.summation
     initial = system.rho.copy()
+    if consistent_mass:
+        system.mass_iterations, system.mass_correction = _consistent_masses(system)
     system.summation = True
     system.compute_forces()
     if system.corrected:  # the first step too uses the correction of its own configuration
@@ -97,7 +102,8 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
     numba.set_num_threads(min(p["threads"], numba.config.NUMBA_NUM_THREADS))
     started = clock.perf_counter()
     system, scene = build_system(info)
-    start(system, scene_density=scene.initial_pressure is not None)
+    start(system, scene_density=scene.initial_pressure is not None,
+          consistent_mass=p["particle_mass"] == "consistent")
     interactions = system.interactions()
 
     dt, per_output = info["dt"], info["steps_per_output"]
@@ -129,7 +135,8 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
     derived.update(
         steps=step, mean_neighbours=interactions / system.n_fluid,
         pair_interactions_per_step=interactions, reference_speed=scene.reference_speed,
-        neighbour_rebuilds=system.rebuilds, status=status, divergence_reason=reason,
+        neighbour_rebuilds=system.rebuilds, mass_iterations=system.mass_iterations,
+        largest_mass_correction=system.mass_correction, status=status, divergence_reason=reason,
         divergence_time=failed_at, divergence_step=failed_step,
         exact_solution=scene.exact_source if scene.exact_velocity else "",
         no_exact_reason=scene.no_exact_reason,
@@ -138,9 +145,33 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
     resolved = dict(p, particles=p["particles"] or system.n_fluid,
                     particles_across=sizes["particles_across"],
                     h_over_dx=sizes["h"] / sizes["dx"], smoothing_length=sizes["h"],
-                    body_force=scene.body_force[0], wall_layers=sizes["wall_layers"],
+                    body_force=scene.body_force[0], dt_factor=info["dt_factor"],
+                    wall_layers=sizes["wall_layers"],
                     profile_bins=len(scene.profile.edges) - 1 if scene.profile else None)
     return io.to_dataset(records, snapshots, scene, resolved, derived)
+
+
+MASS_TOLERANCE = 1e-12  # |rho/rho0 - 1| after the consistent-mass iteration
+MASS_ITERATIONS = 200
+
+
+def _consistent_masses(system: System) -> tuple[int, float]:
+    """Scale each fluid mass by rho0 / rho until the summation density is rho0 everywhere
+    (the multiplicative fixed point m_a <- m_a rho0 / sum_b m_b W_ab; wall masses fixed).
+    Returns the iterations used and the largest relative change of a mass."""
+    n = system.n_fluid
+    original = system.mass[:n].copy()
+    nl = system.nlist
+    for iteration in range(1, MASS_ITERATIONS + 1):
+        equations.summation_density(system.pos, n, nl.offsets, nl.neighbours, system.mass,
+                                    *system._common(), system.rho0, system.c0, system.gamma,
+                                    system.tait, system.rho, system.p, system.inv_rho,
+                                    system.p_over_rho2)
+        ratio = system.rho0 / system.rho[:n]
+        if np.abs(ratio - 1).max() < MASS_TOLERANCE:
+            break
+        system.mass[:n] *= ratio
+    return iteration, float(np.abs(system.mass[:n] / original - 1).max())
 
 
 def _divergence(system: System, scene: scenes.Scene, p: dict, info: dict) -> str:

@@ -3,11 +3,12 @@ studies (config/extended.yaml): what must blow up ends `diverged` promptly
 with its reason recorded; what is just inside stays stable and accurate.
 
 Boundaries measured with the defaults (shortest segment, t_end 0.5 s =
-steady state): dt_factor 6 and 8 diverge for quintic at 12-20 particles
-across (speed bound, within ~0.25 s), dt_factor 4 is the largest stable one
-for quintic and gaussian (cubic, quadratic, wendland diverge at 4); the
-random layout exceeds the density tolerance at the first step; jitter 0.3
-too. A tiny sound speed (c0 = 0.1 v0) does *not* blow up at this Reynolds
+steady state): with the second-order step dt_factor 2 is the largest stable
+one for quintic and gaussian (2.5 diverges), 1.5 for quadratic, 1 for cubic
+and wendland; dt_factor 4 and 8 diverge promptly. With masses from the
+ideal lattice (particle_mass=lattice) the random layout exceeds the density
+tolerance at the first step, and jitter 0.3 too; consistent masses (the
+default) start both at rest density. A tiny sound speed (c0 = 0.1 v0) does *not* blow up at this Reynolds
 number (0.0125: pressure barely matters) but is an order of magnitude less
 accurate. Quintic needs 12 particles across for < 1 % (1.4 % at 10)."""
 from __future__ import annotations
@@ -53,8 +54,9 @@ def test_dt_factor_4_diverges_for_the_compact_low_order_kernels(kernel):
 
 
 @pytest.mark.parametrize("layout,jitter", [("random", 0.0), ("lattice", 0.3)])
-def test_disordered_start_exceeds_the_density_tolerance_at_once(layout, jitter):
-    ds = run(layout=layout, jitter=jitter)
+def test_disordered_start_with_lattice_masses_exceeds_the_density_tolerance_at_once(
+        layout, jitter):
+    ds = run(layout=layout, jitter=jitter, particle_mass="lattice")
     assert_diverged(ds, "density", before=1e-3)
     assert ds.sizes["time"] == 0  # not one output interval reached
 
@@ -67,8 +69,25 @@ def test_just_inside_the_stable_range_is_stable_and_accurate(across, dt_factor):
     assert final_error(ds) < 0.01
 
 
-def test_dt_factor_4_is_still_stable_for_quintic():
-    ds = run(particles_across=16, dt_factor=4.0)
+@pytest.mark.parametrize("layout,jitter", [("random", 0.0), ("lattice", 0.3)])
+def test_consistent_masses_start_a_disordered_layout_at_rest_density(layout, jitter):
+    ds = run(layout=layout, jitter=jitter, t_end=0.01, output_interval=0.01)
+    assert ds.attrs["mass_iterations"] > 1
+    # summation density = rho0 to 1e-12 at t = 0; one output later it has moved only a little
+    assert ds.attrs["status"] == "completed"
+    assert float(ds["max_density_deviation"].values[0]) < 0.01
+
+
+@pytest.mark.parametrize("dt_factor,status", [(2.0, "completed"), (2.5, "diverged")])
+def test_largest_stable_dt_factor_for_quintic_is_2(dt_factor, status):
+    ds = run(particles_across=16, dt_factor=dt_factor)
+    assert ds.attrs["status"] == status
+    if status == "completed":
+        assert final_error(ds) < 0.01
+
+
+def test_dt_factor_1_is_still_stable_for_cubic():
+    ds = run(kernel="cubic", particles_across=16, dt_factor=1.0)
     assert ds.attrs["status"] == "completed" and final_error(ds) < 0.01
 
 

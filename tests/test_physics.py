@@ -32,7 +32,10 @@ def test_best_kernel_accuracy_and_order():
 def test_best_kernel_at_80_across():
     e40, e80 = errors("quintic", 40), errors("quintic", 80)
     assert np.all(e80 <= 3e-4), e80
-    assert np.all(np.log2(e40 / e80) >= 1.8)
+    # start-up (nu t/d^2 = 0.5): second order. At steady state the quadratic wall model is
+    # exact for the parabola, so the error is at its floor (~1e-5) and has no order to show.
+    assert np.log2(e40[0] / e80[0]) >= 1.8
+    assert e80[1] <= 3e-5
 
 
 def test_fluid_at_rest_stays_at_rest():
@@ -113,3 +116,14 @@ def test_thesis_cells_are_beaten(kernel, particles, diameter, published):
     assert ds.attrs["status"] == "completed"
     ours = 100 * ds.error_thesis.values
     assert ours[-1] < published and ours.mean() < published, (ours[-1], ours.mean(), published)
+
+
+def test_time_integration_is_second_order():
+    """Halving dt_factor (1 -> 0.5 -> 0.25) shrinks the change of the velocity profile by
+    ~4 (second order); the issue's bound is 3.4 (a first-order step gives 2)."""
+    profiles = [sph.run(dict(SHORT, kernel="quintic", particles_across=12, dt_factor=f,
+                             t_end=0.25, output_interval=0.25)).velocity_profile.values
+                for f in (1.0, 0.5, 0.25)]
+    first = np.abs(profiles[0] - profiles[1]).max()
+    second = np.abs(profiles[1] - profiles[2]).max()
+    assert first / second >= 3.4, (first, second)

@@ -47,11 +47,20 @@ class Scene:
     profile: Profile | None
     escaped: Callable[[np.ndarray], bool] | None  # did a fluid particle leave the domain?
     sizes: dict  # dx, h, particles_across, ... (become netCDF attributes)
+    wall_curvature: np.ndarray | None = None  # (n_wall,) 1/m, concave towards the fluid; None = flat
+    wall_axis: np.ndarray | None = None  # (n_wall, dim) along which a curved wall is flat
     initial_velocity: np.ndarray | None = None  # (n, dim); None = at rest
     initial_pressure: np.ndarray | None = None  # (n,); None = zero
     no_exact_reason: str = ""
     extra_measures: Callable | None = None  # (pos, vel, mass, t) -> {name: float}
     extra_variables: dict = field(default_factory=dict)  # name -> (units, long_name)
+
+    def __post_init__(self):
+        n_wall = len(self.wall_position)
+        if self.wall_curvature is None:
+            self.wall_curvature = np.zeros(n_wall)
+        if self.wall_axis is None:
+            self.wall_axis = np.zeros((n_wall, self.dim))
 
     @property
     def dim(self) -> int:

@@ -10,7 +10,7 @@ from .. import kernels
 from ..params import ParameterError
 
 
-def spacing(p: dict, extent: float, cells: float | None = None) -> dict:
+def spacing(p: dict, extent: float, cells: float | None = None, dim: int = 2) -> dict:
     """Particle spacing dx = extent / particles across, smoothing length and support.
 
     ``cells`` is the number of spacings along the periodic axis per unit of
@@ -22,7 +22,7 @@ def spacing(p: dict, extent: float, cells: float | None = None) -> dict:
     else:
         across = max(2, round(math.sqrt(p["particles"] / max(cells or p["length_ratio"], 1e-300))))
     dx = extent / across
-    h_over_dx = p["h_over_dx"] if p["h_over_dx"] is not None else kernel.h_over_dx
+    h_over_dx = p["h_over_dx"] if p["h_over_dx"] is not None else kernel.default_h_over_dx(dim)
     h = p["smoothing_length"] if p["smoothing_length"] is not None else h_over_dx * dx
     return dict(dx=dx, h=h, h_over_dx=h / dx, support_radius=kernel.support * h,
                 particles_across=across)

@@ -51,7 +51,7 @@ def ring_counts(radii: np.ndarray, dx: float) -> np.ndarray:
 
 def geometry(p: dict) -> dict:
     q = _across(p)
-    g = layout.spacing(q, p["diameter"])
+    g = layout.spacing(q, p["diameter"], dim=3)
     dx, radius = g["dx"], p["diameter"] / 2
     per_layer = int(ring_counts(ring_radii(g["particles_across"], dx), dx).sum())
     along = layout.periodic_cells(q, g)
@@ -113,6 +113,8 @@ def build(p: dict) -> Scene:
         "pipe", g["periods"], fluid_position=fluid, fluid_mass=layout.masses(p, volume, dx, h, 3),
         wall_position=wall, wall_mass=layout.masses(p, wall_volume, dx, h, 3), wall_normal=normal,
         wall_distance=wall_r - radius, wall_velocity=np.zeros_like(wall),
+        wall_curvature=np.full(len(wall), 1 / radius),
+        wall_axis=np.tile([1.0, 0.0, 0.0], (len(wall), 1)),
         body_force=g["body_force"], reference_speed=v_ref, exact_velocity=exact,
         exact_source=EXACT_SOURCE, profile=profile,
         escaped=lambda pos: bool(np.any(pos[:, 1] ** 2 + pos[:, 2] ** 2 > radius**2)),
