@@ -59,6 +59,7 @@ class System:
     rebuilds: int = 0
     mass_iterations: int = 0  # of the consistent-mass start (0 = masses as built)
     mass_correction: float = 0.0  # largest relative change of a mass at the start
+    initial_density_deviation: float = 0.0  # max |rho/rho0 - 1| of the initial state
     calls: Counter = field(default_factory=Counter)  # loop name -> calls, to check lean runs
 
     def __post_init__(self):

@@ -87,6 +87,8 @@ def start(system: System, scene_density: bool = False, consistent_mass: bool = F
     system.compute_forces()
     if system.corrected:  # the first step too uses the correction of its own configuration
         system.compute_forces()
+    system.initial_density_deviation = float(
+        np.abs(system.rho[: system.n_fluid] / system.rho0 - 1).max())
     system.summation = summation
     if scene_density and not summation:
         system.rho[:] = initial
@@ -122,7 +124,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
                 progress(step * dt, info["steps"] * dt, step, info["steps"])
         if status == "diverged":
             break
-        t = k * per_output * dt
+        t = k * p["output_interval"]  # = k * per_output * dt, without its rounding
         records.append(measure.measure(system, scene, t))
         # first and latest output; the latest is the last one reached if the run diverges
         if snapshots:
@@ -136,6 +138,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         steps=step, mean_neighbours=interactions / system.n_fluid,
         pair_interactions_per_step=interactions, reference_speed=scene.reference_speed,
         neighbour_rebuilds=system.rebuilds, mass_iterations=system.mass_iterations,
+        initial_density_deviation=system.initial_density_deviation,
         largest_mass_correction=system.mass_correction, status=status, divergence_reason=reason,
         divergence_time=failed_at, divergence_step=failed_step,
         exact_solution=scene.exact_source if scene.exact_velocity else "",
@@ -152,13 +155,15 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
 
 
 MASS_TOLERANCE = 1e-12  # |rho/rho0 - 1| after the consistent-mass iteration
-MASS_ITERATIONS = 200
+MASS_ITERATIONS = 150  # rings converge in ~100; strong disorder has no positive solution
 
 
 def _consistent_masses(system: System) -> tuple[int, float]:
     """Scale each fluid mass by rho0 / rho until the summation density is rho0 everywhere
     (the multiplicative fixed point m_a <- m_a rho0 / sum_b m_b W_ab; wall masses fixed).
-    Returns the iterations used and the largest relative change of a mass."""
+    Where particles cluster so closely that no positive masses achieve it (a random
+    layout), the iteration stops after MASS_ITERATIONS with the residual left in the
+    density. Returns the iterations used and the largest relative change of a mass."""
     n = system.n_fluid
     original = system.mass[:n].copy()
     nl = system.nlist

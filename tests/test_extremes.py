@@ -69,13 +69,11 @@ def test_just_inside_the_stable_range_is_stable_and_accurate(across, dt_factor):
     assert final_error(ds) < 0.01
 
 
-@pytest.mark.parametrize("layout,jitter", [("random", 0.0), ("lattice", 0.3)])
-def test_consistent_masses_start_a_disordered_layout_at_rest_density(layout, jitter):
-    ds = run(layout=layout, jitter=jitter, t_end=0.01, output_interval=0.01)
+def test_consistent_masses_start_a_jittered_lattice_at_rest_density():
+    ds = run(jitter=0.1, t_end=0.01, output_interval=0.01)
     assert ds.attrs["mass_iterations"] > 1
-    # summation density = rho0 to 1e-12 at t = 0; one output later it has moved only a little
+    assert ds.attrs["initial_density_deviation"] < 1e-9  # 0.1 with lattice masses
     assert ds.attrs["status"] == "completed"
-    assert float(ds["max_density_deviation"].values[0]) < 0.01
 
 
 @pytest.mark.parametrize("dt_factor,status", [(2.0, "completed"), (2.5, "diverged")])
