@@ -6,18 +6,24 @@
 # (a --configfile replaces config/config.yaml, so the thesis study is repeated
 # here). Analysis pages: results/report/{tradeoff,extremes,lean}/analysis.html,
 # summarised in the landing page's "Speed against accuracy" section; the rules
-# are workflow/rules/analysis.smk, the logic sph/analysis.py.
+# are workflow/rules/analysis.smk, the logic sph/study/.
 #
-# Study names are the analysis's convention: `tradeoff`; every study named
-# `extremes_*` is one axis of the stability map (grid = kernel x that axis,
-# everything else at the default: 20 particles across, shortest segment,
-# steady state); `lean_length` and `lean_fixed_h` (compared with `thesis`).
+# Each study says which page it feeds with `analysis:` (the names are free):
+#   tradeoff   the speed/accuracy page (Pareto front, orders, cost); several
+#              tradeoff studies share the page, split by scene;
+#   stability  one axis of the stability map: grid = kernel x that axis (and
+#              optionally scene), everything else at the default (20 particles
+#              across, shortest segment, steady state);
+#   lean       the lean page: studies sweeping length_ratio (long against short
+#              segment) and studies sweeping diameter (the thesis's fixed h
+#              against h proportional to dx: lean_fixed_h beside thesis).
 # Write floats with a dot (1.0e-3): YAML reads 1e-3 as text.
 thesis_reference: config/thesis_reference.yaml
 
 studies:
   thesis:
     description: "The thesis's Tables 5 and 6: two kernels x three resolutions x two diameters"
+    analysis: lean
     grid:
       kernel: [gaussian, quadratic]
       particles: [900, 2500, 6400]
@@ -32,6 +38,7 @@ studies:
 
   tradeoff:
     description: "Speed against accuracy: five kernels x four resolutions, shortest segment, to steady state (nu t / D^2 = 0.5)"
+    analysis: tradeoff
     grid:
       kernel: [gaussian, quadratic, cubic, quintic, wendland]
       particles_across: [10, 20, 40, 80]
@@ -44,6 +51,7 @@ studies:
   # ---- stability map: one axis at a time around the default (20 across) ----
   extremes_dt:
     description: "Stability: time step factor (dt / the stable estimate)"
+    analysis: stability
     grid:
       kernel: [gaussian, quadratic, cubic, quintic, wendland]
       dt_factor: [0.5, 1.0, 2.0, 4.0, 6.0, 8.0]
@@ -55,6 +63,7 @@ studies:
     case_notebooks: false
   extremes_h:
     description: "Stability: smoothing length / spacing"
+    analysis: stability
     grid:
       kernel: [gaussian, quadratic, cubic, quintic, wendland]
       h_over_dx: [0.6, 0.8, 1.0, 1.5, 2.0, 2.5]
@@ -62,6 +71,7 @@ studies:
     case_notebooks: false
   extremes_c:
     description: "Stability: artificial sound speed c0 / v0"
+    analysis: stability
     grid:
       kernel: [gaussian, quadratic, cubic, quintic, wendland]
       sound_speed_factor: [0.1, 1.0, 3.0, 10.0, 30.0]
@@ -69,6 +79,7 @@ studies:
     case_notebooks: false
   extremes_re:
     description: "Stability: Reynolds number v0 D / nu = 0.0125, 1, 12.5, 100 (v0 = Re nu / D)"
+    analysis: stability
     grid:
       kernel: [gaussian, quadratic, cubic, quintic, wendland]
       v0: [1.25e-5, 1.0e-3, 1.25e-2, 0.1]
@@ -76,6 +87,7 @@ studies:
     case_notebooks: false
   extremes_coarse:
     description: "Stability: coarsest resolution, 5 particles across"
+    analysis: stability
     grid:
       kernel: [gaussian, quadratic, cubic, quintic, wendland]
       particles_across: [5]
@@ -86,6 +98,7 @@ studies:
     case_notebooks: false
   extremes_fine:
     description: "Stability: finest resolution, 160 particles across; t_end 0.1 s (nu t / D^2 = 0.1, start-up, not steady) to bound the cost (~25x the steps of 20 across per unit time)"
+    analysis: stability
     grid:
       kernel: [gaussian, quadratic, cubic, quintic, wendland]
       particles_across: [160]
@@ -96,6 +109,7 @@ studies:
     case_notebooks: false
   extremes_layout:
     description: "Stability: initial layout (isotropic lattice or the thesis's random one)"
+    analysis: stability
     grid:
       kernel: [gaussian, quadratic, cubic, quintic, wendland]
       layout: [lattice, random]
@@ -103,6 +117,7 @@ studies:
     case_notebooks: false
   extremes_jitter:
     description: "Stability: random displacement of the lattice, fraction of the spacing"
+    analysis: stability
     grid:
       kernel: [gaussian, quadratic, cubic, quintic, wendland]
       jitter: [0.0, 0.05, 0.1, 0.2]
@@ -112,6 +127,7 @@ studies:
   # ---- lean scenes ----
   lean_length:
     description: "Lean: the thesis's 3-diameter segment against the shortest periodic segment the support allows"
+    analysis: lean
     grid:
       kernel: [gaussian, quintic, wendland]
       particles_across: [20, 40]
@@ -122,6 +138,7 @@ studies:
     case_notebooks: false
   lean_fixed_h:
     description: "Lean: the thesis grid with the thesis's fixed smoothing length h = 1.73e-4 m (compare with study thesis, h proportional to the spacing)"
+    analysis: lean
     grid:
       kernel: [gaussian, quadratic]
       particles: [900, 2500, 6400]

@@ -10,7 +10,7 @@ __all__ = ["plan", "run", "__version__"]
 
 
 def __getattr__(name):
-    # The solver (and numba) load on first use: sph.study, sph.plotting and the
+    # The solver (and numba) load on first use: sph.study (tables, figures) and the
     # notebooks need none of it.
     if name in ("plan", "run"):
         from . import solver

@@ -1,6 +1,7 @@
-"""sph.analysis: Pareto front, least-squares order, recommendation, stability
-classification, lean comparisons and the pages' figures and sentences, on
-synthetic tables (pure maths) and on real short solver runs."""
+"""sph.study analyses: Pareto front, least-squares order, recommendation,
+stability classification, lean comparisons, the pages' figures and sentences
+and which studies feed which page, on synthetic tables (pure maths) and on
+real short solver runs."""
 from __future__ import annotations
 
 import math
@@ -10,7 +11,8 @@ import pandas as pd
 import pytest
 
 import sph
-from sph import analysis, analysis_pages, study
+from sph import study
+from sph.study import analysis, lean, pages, sentences
 
 
 def synthetic(orders=None, noise=0.0, seed=0):
@@ -87,7 +89,7 @@ def test_recommendation_picks_the_cheapest_that_reaches_each_target():
         else:
             assert not row["reached"] and row["setting"] == "not reached"
     assert not rec.iloc[-1]["reached"]
-    shown = analysis_pages.recommendation_display(rec)
+    shown = pages.recommendation_display(rec)
     assert shown.iloc[-1]["wall time [s]"] == "not reached"
 
 
@@ -108,7 +110,7 @@ def test_classify_and_stability_tables():
     assert ranges.loc["q", "diverged"] == "4, 8"
     counts = analysis.stability_counts(table)
     assert counts.loc["k"].tolist() == [1, 1, 1] and counts.loc["q"].tolist() == [1, 0, 2]
-    sentence = analysis.stability_sentence(table)
+    sentence = sentences.stability_sentence(table)
     assert "Of 6 runs, 2 are accurate" in sentence and "dt_factor = 4, 8" in sentence
 
 
@@ -117,10 +119,10 @@ def test_length_comparison_and_scale_effect():
         case=["a", "b"], kernel="k", particles_across=20, status="completed",
         segment_length=[3e-3, 3e-4], fluid_particles=[1200, 120],
         wall_seconds=[5.0, 0.5], error_l2_final=[0.010, 0.0101]))
-    row = analysis.length_comparison(lengths).iloc[0]
+    row = lean.length_comparison(lengths).iloc[0]
     assert row["error_relative_difference"] == pytest.approx(0.01)
     assert row["cost_ratio"] == pytest.approx(10) and row["length_ratio"] == pytest.approx(10)
-    assert "10 times faster" in analysis.lean_sentence(analysis.length_comparison(lengths))
+    assert "10 times faster" in sentences.lean_sentence(lean.length_comparison(lengths))
     h = 1.73e-4
     scale = pd.DataFrame(dict(
         case=[f"kernel=k_particles=900_diameter={d}" for d in ("0.001", "0.002") * 2],
@@ -128,25 +130,25 @@ def test_length_comparison_and_scale_effect():
         kernel="k", particles=[900, 901, 900, 901], diameter=[1e-3, 2e-3, 1e-3, 2e-3],
         h=[h, h, 1e-5, 2e-5], dx=[1e-5, 2e-5, 1e-5, 2e-5],
         error_thesis_final=[0.3, 0.1, 0.05, 0.05], wall_seconds=1.0))
-    effect = analysis.scale_effect(scale, h).set_index("smoothing")
+    effect = lean.scale_effect(scale, h).set_index("smoothing")
     assert effect.loc["fixed h", "ratio"] == pytest.approx(3.0)
     assert effect.loc["fixed h", "h_over_dx_small_d"] == pytest.approx(17.3)
     assert effect.loc["h proportional to dx", "ratio"] == pytest.approx(1.0)
-    assert "come from holding h fixed" in analysis.scale_sentence(effect.reset_index())
+    assert "come from holding h fixed" in sentences.scale_sentence(effect.reset_index())
     scale.loc[0, "status"] = "diverged"
-    effect = analysis.scale_effect(scale, h).set_index("smoothing")
+    effect = lean.scale_effect(scale, h).set_index("smoothing")
     assert math.isnan(effect.loc["fixed h", "ratio"])
-    assert "diverged at one diameter" in analysis.scale_sentence(effect.reset_index())
+    assert "diverged at one diameter" in sentences.scale_sentence(effect.reset_index())
 
 
 def test_sentences_follow_the_numbers():
     table = synthetic({"cubic": 2.0, "quintic": 3.0})
     best = table.loc[table["error_l2_final"].idxmin()]
-    text = analysis.tradeoff_sentence(table)
+    text = sentences.tradeoff_sentence(table)
     assert analysis.percent(best["error_l2_final"]) in text
     worse = table.assign(error_l2_final=table["error_l2_final"] + 0.02)
-    assert "no case reaches 1 %" in analysis.tradeoff_sentence(worse)
-    assert "2.00 (cubic) to 3.00 (quintic)" in analysis.orders_sentence(
+    assert "no case reaches 1 %" in sentences.tradeoff_sentence(worse)
+    assert "2.00 (cubic) to 3.00 (quintic)" in sentences.orders_sentence(
         analysis.convergence_orders(table))
 
 
@@ -180,7 +182,7 @@ def test_real_outputs_converge_and_cost_grows(real_cases):
 
 def test_snapshot_savings_measured_on_a_real_file(real_cases):
     _, files = real_cases
-    saving = analysis.snapshot_savings(next(iter(files.values())))
+    saving = lean.snapshot_savings(next(iter(files.values())))
     assert saving["snapshots"] == 2 and saving["outputs"] == 2
     assert saving["saving_factor"] == pytest.approx(1.0)  # two outputs: nothing left out
     ds = sph.run(dict(kernel="cubic", particles_across=8, length_ratio=0, t_end=0.1,
@@ -192,8 +194,8 @@ def test_figures_and_landing_section(real_cases, tmp_path):
     import matplotlib.pyplot as plt
 
     cases, files = real_cases
-    for fig in (analysis_pages.pareto_figure(cases), analysis_pages.convergence_figure(cases),
-                analysis_pages.cost_figure(cases)):
+    for fig in (pages.pareto_figure(cases), pages.convergence_figure(cases),
+                pages.cost_figure(cases)):
         assert fig.axes
         plt.close(fig)
     csv = tmp_path / "cases.csv"
@@ -201,33 +203,44 @@ def test_figures_and_landing_section(real_cases, tmp_path):
     dt = cases.assign(dt_factor=1.0)
     dt_csv = tmp_path / "dt.csv"
     dt.to_csv(dt_csv, index=False)
-    fig = analysis_pages.stability_map(analysis_pages.load_stability({"extremes_dt": dt_csv},
+    fig = pages.stability_map(pages.load_stability({"extremes_dt": dt_csv},
                                                          {"extremes_dt": "dt_factor"}), "cubic")
     plt.close(fig)
-    text = analysis_pages.write_landing_section(tmp_path / "s.html", tradeoff_csv=csv,
-                                          extremes={"extremes_dt": dt_csv},
-                                          axes={"extremes_dt": "dt_factor"})
+    text = pages.write_landing_section(tmp_path / "s.html", tradeoff={"tradeoff": csv},
+                                       stability={"extremes_dt": dt_csv},
+                                       axes={"extremes_dt": "dt_factor"})
     assert "Speed against accuracy" in text and "data:image/png;base64" in text
-    assert analysis.tradeoff_sentence(cases) in text.replace("&#x27;", "'")
+    assert sentences.tradeoff_sentence(cases) in text.replace("&#x27;", "'")
 
 
 def test_extended_config_wiring():
-    """config/extended.yaml: every case valid, the extremes studies sweep one
-    axis each beside kernel, and the lean page finds its inputs."""
+    """config/extended.yaml: every case valid, every study declares its
+    analysis, the stability studies sweep one axis each beside kernel, and the
+    lean page finds its inputs."""
     import yaml
 
     root = __import__("pathlib").Path(__file__).resolve().parents[1]
     config = yaml.safe_load((root / "config" / "extended.yaml").read_text())
     study.check_config(config)
     cases = study.expand_config(config)
-    axes = analysis.extremes_axes(config["studies"])
-    assert set(axes) == set(analysis.extremes_studies(config["studies"])) and len(axes) >= 5
-    assert axes["extremes_re"] == "reynolds"
+    studies = config["studies"]
+    assert all(spec.get("analysis") in study.ANALYSES for spec in studies.values())
+    assert study.analysis_studies(studies, "tradeoff") == ["tradeoff"]
+    axes = study.stability_axes(studies)
+    assert set(axes) == set(study.analysis_studies(studies, "stability")) and len(axes) >= 5
+    assert axes["extremes_re"] == "reynolds" and axes["extremes_dt"] == "dt_factor"
     for name in axes:
-        assert len(config["studies"][name]["grid"]) == 2
-    lean = analysis.lean_inputs(config["studies"], cases)
-    assert "length_ratio=3" in lean["snapshot_case"] and "thesis_csv" in lean
-    assert analysis.lean_inputs({"thesis": {}}, cases) == {}
+        assert len(studies[name]["grid"]) == 2
+    inputs = study.lean_inputs(studies, cases)
+    assert list(inputs["length"]) == ["lean_length"]
+    assert list(inputs["scale"]) == ["thesis", "lean_fixed_h"]
+    assert "lean_length/cases/" in inputs["snapshot_case"]
+    assert "length_ratio=3" in inputs["snapshot_case"]
+    assert inputs["snapshot_case"] in study.lean_files(inputs)
+    assert study.lean_inputs({"thesis": {"grid": {"kernel": ["cubic"]}}}, cases) == {}
+    # no analysis declared (the default config): no page
+    default = yaml.safe_load((root / "config" / "config.yaml").read_text())
+    assert not any(study.analysis_studies(default["studies"], k) for k in study.ANALYSES)
 
 
 def test_cost_model_recovers_startup_step_and_particle_costs():
@@ -238,3 +251,94 @@ def test_cost_model_recovers_startup_step_and_particle_costs():
     assert fit["t0"] == pytest.approx(0.5) and fit["a"] == pytest.approx(1e-4)
     assert fit["b"] == pytest.approx(2e-7) and fit["crossover_particles"] == pytest.approx(500)
     assert fit["pairs_per_second"] == pytest.approx(1e8) and fit["r2"] == pytest.approx(1.0)
+
+
+# ---------------------------------------------------------------- declared analyses, scenes
+def test_two_tradeoff_studies_of_different_scenes_feed_one_page(tmp_path):
+    """Two tradeoff studies (scenes poiseuille and couette) make one page's
+    tables: errors are compared within a scene only, and every sentence and
+    figure names its scene."""
+    import matplotlib.pyplot as plt
+
+    studies = {"tradeoff": {"analysis": "tradeoff", "grid": {"kernel": ["cubic"]}},
+               "tradeoff_couette": {"analysis": "tradeoff", "grid": {"kernel": ["cubic"]}},
+               "other": {"grid": {"kernel": ["cubic"]}}}
+    names = study.analysis_studies(studies, "tradeoff")
+    assert names == ["tradeoff", "tradeoff_couette"]
+    poiseuille = synthetic({"cubic": 2.0, "quintic": 3.0}).assign(study="tradeoff",
+                                                                  scene="poiseuille")
+    # couette: ten times the error at the same cost, so a mixed front would hold none of it
+    couette = synthetic({"cubic": 1.0, "quintic": 1.5}).assign(
+        study="tradeoff_couette", scene="couette")
+    couette["error_l2_final"] *= 10
+    files = {}
+    for name, table in zip(names, (poiseuille, couette)):
+        files[name] = tmp_path / f"{name}.csv"
+        table.to_csv(files[name], index=False)
+    cases = pages.load_tradeoff(files)
+    assert len(cases) == len(poiseuille) + len(couette)
+    assert set(cases["study"]) == set(names)
+
+    front = analysis.pareto_front(cases)
+    for scene, part in analysis.scene_groups(cases):
+        alone = part.reset_index(drop=True)
+        assert list(front[part.index]) == list(analysis.pareto_front(alone.drop(columns="scene")))
+        assert front[part.index].any(), scene
+    orders = analysis.convergence_orders(cases).set_index(["scene", "kernel"])["order"]
+    assert orders[("poiseuille", "quintic")] == pytest.approx(3.0)
+    assert orders[("couette", "cubic")] == pytest.approx(1.0)
+    rec = analysis.recommendation(cases, targets=(0.01,))
+    assert sorted(rec["scene"]) == ["couette", "poiseuille"]
+    for _, row in rec.iterrows():
+        hits = cases[(cases["scene"] == row["scene"]) & (cases["error_l2_final"] <= 0.01)]
+        assert row["cost"] == hits["wall_seconds"].min()
+    assert "scene" in pages.recommendation_display(rec)
+
+    text = sentences.tradeoff_sentence(cases)
+    assert "For the couette scene" in text and "For the poiseuille scene" in text
+    assert "For the couette scene" in sentences.orders_sentence(analysis.convergence_orders(cases))
+    fig = pages.pareto_figure(cases)
+    assert [ax.get_title().split("scene ")[-1] for ax in fig.axes] == ["couette", "poiseuille"]
+    plt.close(fig)
+    plt.close(pages.convergence_figure(cases))
+    section = pages.write_landing_section(tmp_path / "s.html", tradeoff=files)
+    assert "<code>tradeoff_couette</code>" in section and "couette" in section
+
+    # one scene only: no scene named in the sentences beyond the one there is
+    single = sentences.tradeoff_sentence(poiseuille.drop(columns="scene"))
+    assert single.startswith("The Pareto front")
+
+
+def test_stability_table_groups_by_scene():
+    cases = pd.DataFrame(dict(
+        case=list("abcd"), kernel="k", scene=["poiseuille", "poiseuille", "couette", "couette"],
+        dt_factor=[1, 8, 1, 8], status=["completed", "diverged", "completed", "completed"],
+        error_l2_final=[0.005, np.nan, 0.005, 0.02], divergence_reason="",
+        divergence_time=np.nan, t_end=0.5, wall_seconds=1.0))
+    table = analysis.stability_table({"s": cases}, {"s": "dt_factor"})
+    ranges = analysis.stable_ranges(table).set_index("scene")
+    assert ranges.loc["poiseuille", "diverged"] == "8" and ranges.loc["couette", "diverged"] == "none"
+    assert analysis.stability_counts(table).index.names == ["scene", "kernel"]
+    text = sentences.stability_sentence(table)
+    assert text.startswith("Scenes couette, poiseuille") and "dt_factor = 8 (poiseuille)" in text
+
+
+def test_declared_analyses_are_checked():
+    base = {"grid": {"kernel": ["cubic"], "particles_across": [10]},
+            "fixed": {"length_ratio": 0, "t_end": 0.05, "output_interval": 0.01}}
+
+    def config(**options):
+        return {"studies": {"s": {**base, **options}}}
+
+    study.check_config(config(analysis="tradeoff"))
+    study.check_config(config(analysis="stability"))
+    with pytest.raises(study.ConfigError, match="analysis.*'tradeof'"):
+        study.check_config(config(analysis="tradeof"))
+    two_axes = config(analysis="stability")
+    two_axes["studies"]["s"]["grid"]["dt_factor"] = [1.0, 2.0]
+    with pytest.raises(study.ConfigError, match="one axis beside kernel.*particles_across, dt_factor"):
+        study.check_config(two_axes)
+    with pytest.raises(study.ConfigError, match="'lean'.*length_ratio or diameter"):
+        study.check_config(config(analysis="lean"))
+    with pytest.raises(ValueError):
+        study.analysis_studies({}, "extremes")

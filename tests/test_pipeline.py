@@ -169,7 +169,7 @@ def test_rerun_plans_nothing_then_only_what_changed(tiny_run, frozen_package):
 @pytest.mark.slow
 def test_editing_the_solver_reruns_the_simulations(tiny_run, frozen_package):
     solver = frozen_package / "sph" / "solver.py"
-    plotting = frozen_package / "sph" / "plotting.py"
+    plotting = frozen_package / "sph" / "study" / "plotting.py"
     originals = {path: path.read_text() for path in (solver, plotting)}
     try:
         solver.write_text(originals[solver] + "\n# an edit\n")

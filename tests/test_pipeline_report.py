@@ -1,4 +1,4 @@
-"""sph.report: the landing page from a results tree built with real short runs
+"""sph.study.report: the landing page from a results tree built with real short runs
 (no Snakemake; the end-to-end run in test_pipeline.py covers the wiring)."""
 from __future__ import annotations
 
@@ -8,7 +8,8 @@ from pathlib import Path
 import pandas as pd
 
 import sph
-from sph import report, study
+from sph import study
+from sph.study import report
 
 ROOT = Path(__file__).resolve().parents[1]
 SHORT = {"particles_across": 8, "length_ratio": 0, "t_end": 0.03, "output_interval": 0.01}

@@ -1,4 +1,4 @@
-"""sph.plotting draws what it says, from real short solver runs."""
+"""sph.study.plotting draws what it says, from real short solver runs."""
 from __future__ import annotations
 
 import matplotlib
@@ -11,7 +11,8 @@ import pytest  # noqa: E402
 from matplotlib.collections import PathCollection  # noqa: E402
 
 import sph  # noqa: E402
-from sph import plotting, study  # noqa: E402
+from sph import study  # noqa: E402
+from sph.study import plotting  # noqa: E402
 
 SHORT = {"particles_across": 8, "length_ratio": 0, "t_end": 0.05, "output_interval": 0.01}
 

@@ -1,9 +1,9 @@
-"""Per-case cluster requests from sph.resources (no cluster needed)."""
+"""Per-case cluster requests from sph.study.resources (no cluster needed)."""
 import pytest
 
-from sph import resources
+from sph.study import resources
 from sph.params import ParameterError, validate
-from sph.resources import estimate_resources, explain_resources
+from sph.study.resources import estimate_resources, explain_resources
 
 SMALL = {"particles": 100, "t_end": 0.05, "output_interval": 0.01}
 LARGE = {"particles": 1_000_000, "t_end": 0.6}

@@ -195,3 +195,61 @@ def test_thesis_comparison_and_rebuilt_tables(case_files):
     assert table.loc[900, "quadratic: thesis"] == "10.00 %"
     assert table.loc[900, "gaussian: ours (final)"] == "failed"
     assert table.loc[900, "neighbours (thesis)"] == 19
+
+
+def test_solver_digest_is_every_core_source_outside_sph_study(tmp_path):
+    """Editing sph/study/ leaves the digest alone; editing or adding a core
+    source, also in a nested subpackage, changes it."""
+    import shutil
+
+    package = tmp_path / "sph"
+    shutil.copytree(Path(sph.__file__).parent, package,
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    sources = study.solver_sources(package)
+    assert package / "solver.py" in sources and package / "__init__.py" in sources
+    assert not any("study" in p.relative_to(package).parts for p in sources)
+    before = study.solver_digest(package)
+    assert before == study.solver_digest(Path(sph.__file__).parent)  # content, not location
+
+    (package / "study" / "plotting.py").write_text("# edited\n", encoding="utf-8")
+    (package / "study" / "new_page.py").write_text("x = 1\n", encoding="utf-8")
+    (package / "study" / "nested").mkdir()
+    (package / "study" / "nested" / "more.py").write_text("y = 2\n", encoding="utf-8")
+    assert study.solver_digest(package) == before
+
+    solver = package / "solver.py"
+    original = solver.read_text()
+    solver.write_text(original + "\n# an edit\n")
+    assert study.solver_digest(package) != before
+    solver.write_text(original)
+    assert study.solver_digest(package) == before
+
+    scenes = package / "scenes_pkg"
+    scenes.mkdir()
+    (scenes / "__init__.py").write_text("", encoding="utf-8")
+    added = study.solver_digest(package)
+    assert added != before
+    (scenes / "couette.py").write_text("def build(p):\n    return p\n", encoding="utf-8")
+    nested = study.solver_digest(package)
+    assert nested != added
+    (scenes / "couette.py").write_text("def build(p):\n    return None\n", encoding="utf-8")
+    assert study.solver_digest(package) != nested
+    # the same file name in two folders does not collide
+    (scenes / "couette.py").unlink()
+    (scenes / "solver.py").write_text(original)
+    assert study.solver_digest(package) != added
+
+
+def test_python_m_sph_study_entry_points():
+    import subprocess
+    import sys
+
+    env = {**__import__("os").environ, "PYTHONPATH": str(ROOT)}
+    schema = subprocess.run([sys.executable, "-m", "sph.study", "schema"], capture_output=True,
+                            text=True, env=env, check=True).stdout
+    assert yaml.safe_load(schema) == study.config_schema()
+    resources = subprocess.run([sys.executable, "-m", "sph.study.resources", "particles_across=8",
+                                "length_ratio=0", "t_end=0.05"], capture_output=True, text=True,
+                               env=env, check=True)
+    assert "mem_mb" in resources.stdout and "runtime" in resources.stdout
+    assert "RuntimeWarning" not in resources.stderr

@@ -1,32 +1,34 @@
 # Analysis pages of the speed/accuracy, stability and lean-scene studies
-# (config/extended.yaml) and their summary on the landing page.  Each rule
-# is active only when its studies are in the config, so the default config
-# (thesis study only) builds exactly what it did before.  Logic: sph/analysis.py.
+# (config/extended.yaml) and their summary on the landing page.  A study
+# feeds a page through its `analysis:` option (several studies may feed one
+# page; the pages split their tables by scene).  Each rule is active only
+# when some study declares its analysis, so the default config (thesis study
+# only) builds exactly what it did before.  Logic: sph/study/ (config.py
+# says which studies feed which page; analysis.py, lean.py, sentences.py,
+# pages.py build them).
 #
-#   tradeoff       -> results/report/tradeoff/analysis.html
-#   extremes_*     -> results/report/extremes/analysis.html  (one axis per study)
-#   lean_length, lean_fixed_h (+ thesis) -> results/report/lean/analysis.html
-#   all present    -> results/report/sections/speed_accuracy.html (landing page)
+#   analysis: tradeoff   -> results/report/tradeoff/analysis.html
+#   analysis: stability  -> results/report/extremes/analysis.html  (one axis per study)
+#   analysis: lean       -> results/report/lean/analysis.html
+#   any of them          -> results/report/sections/speed_accuracy.html (landing page)
 
-import sph.analysis as analysis_lib
-
-EXTREMES = analysis_lib.extremes_studies(STUDIES)
-EXTREMES_AXES = analysis_lib.extremes_axes(STUDIES)
-HAS_TRADEOFF = "tradeoff" in STUDIES
-HAS_LEAN = "lean_length" in STUDIES
-LEAN_INPUTS = analysis_lib.lean_inputs(STUDIES, CASES)
+TRADEOFF = study_lib.analysis_studies(STUDIES, "tradeoff")
+STABILITY = study_lib.analysis_studies(STUDIES, "stability")
+STABILITY_AXES = study_lib.stability_axes(STUDIES)
+LEAN_INPUTS = study_lib.lean_inputs(STUDIES, CASES)
+LEAN_FILES = study_lib.lean_files(LEAN_INPUTS)
 
 
 LANDING_SECTIONS = (
-    ["results/report/sections/speed_accuracy.html"] if HAS_TRADEOFF or EXTREMES or HAS_LEAN else []
+    ["results/report/sections/speed_accuracy.html"] if TRADEOFF or STABILITY or LEAN_FILES else []
 )
 
 
-if HAS_TRADEOFF:
+if TRADEOFF:
 
     rule tradeoff_analysis:
         input:
-            cases_csv="results/tradeoff/tables/cases.csv",
+            cases=list(cases_tables(TRADEOFF).values()),
             notebook=BASEDIR / "notebooks" / "tradeoff.ipynb",
         output:
             notebook="results/analysis/notebooks/tradeoff.ipynb",
@@ -34,7 +36,7 @@ if HAS_TRADEOFF:
                         caption="../report/study_page.rst", category="tradeoff",
                         subcategory="Analysis"),
         params:
-            parameters=lambda wc, input: {"cases_csv": str(Path(input.cases_csv).resolve())},
+            parameters=lambda wc, input: {"studies": resolved(cases_tables(TRADEOFF))},
         log:
             "results/analysis/logs/tradeoff.log",
         benchmark:
@@ -45,11 +47,11 @@ if HAS_TRADEOFF:
             "../scripts/render_notebook.py"
 
 
-if EXTREMES:
+if STABILITY:
 
-    rule extremes_analysis:
+    rule stability_analysis:
         input:
-            cases=expand("results/{study}/tables/cases.csv", study=EXTREMES),
+            cases=list(cases_tables(STABILITY).values()),
             notebook=BASEDIR / "notebooks" / "extremes.ipynb",
         output:
             notebook="results/analysis/notebooks/extremes.ipynb",
@@ -58,8 +60,8 @@ if EXTREMES:
                         subcategory="Analysis"),
         params:
             parameters=lambda wc, input: {
-                "studies": {s: str(Path(f"results/{s}/tables/cases.csv").resolve()) for s in EXTREMES},
-                "axes": EXTREMES_AXES,
+                "studies": resolved(cases_tables(STABILITY)),
+                "axes": STABILITY_AXES,
             },
         log:
             "results/analysis/logs/extremes.log",
@@ -71,11 +73,11 @@ if EXTREMES:
             "../scripts/render_notebook.py"
 
 
-if HAS_LEAN:
+if LEAN_FILES:
 
     rule lean_analysis:
         input:
-            **LEAN_INPUTS,
+            cases=LEAN_FILES,
             notebook=BASEDIR / "notebooks" / "lean.ipynb",
         output:
             notebook="results/analysis/notebooks/lean.ipynb",
@@ -83,7 +85,7 @@ if HAS_LEAN:
                         caption="../report/study_page.rst", category="lean",
                         subcategory="Analysis"),
         params:
-            parameters=lambda wc, input: {k: str(Path(v).resolve()) for k, v in LEAN_INPUTS.items()},
+            parameters=lambda wc, input: resolved(LEAN_INPUTS),
         log:
             "results/analysis/logs/lean.log",
         benchmark:
@@ -98,17 +100,18 @@ if LANDING_SECTIONS:
 
     rule speed_accuracy_section:
         input:
-            tradeoff="results/tradeoff/tables/cases.csv" if HAS_TRADEOFF else [],
-            extremes=expand("results/{study}/tables/cases.csv", study=EXTREMES),
-            lean=list(LEAN_INPUTS.values()),
-            pages=(["results/report/tradeoff/analysis.html"] if HAS_TRADEOFF else [])
-            + (["results/report/extremes/analysis.html"] if EXTREMES else [])
-            + (["results/report/lean/analysis.html"] if HAS_LEAN else []),
+            tradeoff=list(cases_tables(TRADEOFF).values()),
+            stability=list(cases_tables(STABILITY).values()),
+            lean=LEAN_FILES,
+            pages=(["results/report/tradeoff/analysis.html"] if TRADEOFF else [])
+            + (["results/report/extremes/analysis.html"] if STABILITY else [])
+            + (["results/report/lean/analysis.html"] if LEAN_FILES else []),
         output:
             LANDING_SECTIONS[0],
         params:
-            extremes={s: f"results/{s}/tables/cases.csv" for s in EXTREMES},
-            axes=EXTREMES_AXES,
+            tradeoff=cases_tables(TRADEOFF),
+            stability=cases_tables(STABILITY),
+            axes=STABILITY_AXES,
             lean=LEAN_INPUTS,
         log:
             "results/analysis/logs/speed_accuracy_section.log",

@@ -1,5 +1,5 @@
 # Config checking and expansion of studies into cases; helpers for the rules.
-# The logic lives in sph/study.py (tested); this file only wires it in.
+# The logic lives in sph/study/config.py (tested); this file only wires it in.
 
 import importlib.util
 from pathlib import Path
@@ -38,19 +38,16 @@ def in_workflow(path):
 # Editing the solver reruns the simulations: a digest of the solver's sources
 # is a parameter of every simulation job (Snakemake reruns a job whose params
 # changed).  Content, not modification time, so a checkout or touch does not
-# rerun anything.  The pipeline-side modules (plotting, study tables, report,
-# resource requests) do not change results and are left out.
-PIPELINE_MODULES = {"plotting.py", "study.py", "report.py", "resources.py", "analysis.py",
-                    "analysis_pages.py"}
+# rerun anything.  Every .py source of the sph package counts, subpackages
+# included, except the pipeline side under sph/study/ (tables, analyses,
+# figures, report, resource requests), which does not change results.
 SPH_PACKAGE = Path(importlib.util.find_spec("sph").submodule_search_locations[0])
-SOLVER_DIGEST = study_lib.source_digest(
-    p for p in SPH_PACKAGE.glob("*.py") if p.name not in PIPELINE_MODULES
-)
+SOLVER_DIGEST = study_lib.solver_digest(SPH_PACKAGE)
 
 
 try:  # per-case memory and wall time for a batch scheduler
-    from sph.resources import estimate_resources
-except ImportError:  # sph/resources.py not there: blanket requests
+    from sph.study.resources import estimate_resources
+except ImportError:  # sph/study/resources.py not there: blanket requests
     estimate_resources = None
 FALLBACK_RESOURCES = {"mem_mb": 2000, "runtime": 60}
 
@@ -100,3 +97,15 @@ def case_pages(study):
     if not STUDIES[study].get("case_notebooks", True):
         return []
     return expand("results/report/{study}/cases/{case}.html", study=study, case=CASES[study])
+
+
+def cases_tables(studies):
+    """Study -> its cases.csv, for the studies given (analysis pages)."""
+    return {s: f"results/{s}/tables/cases.csv" for s in studies}
+
+
+def resolved(inputs):
+    """The same nested mapping with every path absolute (papermill parameters of the analysis pages)."""
+    if isinstance(inputs, dict):
+        return {k: resolved(v) for k, v in inputs.items()}
+    return str(Path(inputs).resolve())

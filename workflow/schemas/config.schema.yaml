@@ -599,6 +599,15 @@ properties:
             type: boolean
             default: true
             description: render one case notebook per case
+          analysis:
+            type: string
+            enum:
+            - tradeoff
+            - stability
+            - lean
+            description: 'the analysis page this study feeds: tradeoff (speed against accuracy), stability
+              (one axis of the stability map: grid = kernel x that axis) or lean (segment length, fixed
+              h against the thesis grid)'
         required:
         - grid
         additionalProperties: false

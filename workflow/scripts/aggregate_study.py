@@ -1,4 +1,4 @@
-"""Tables of one study (Snakemake `script:` of aggregate_study); logic in sph.study."""
+"""Tables of one study (Snakemake `script:` of aggregate_study); logic in sph.study.tables."""
 import sys
 from pathlib import Path
 
@@ -8,7 +8,7 @@ except ImportError:
     sys.path.insert(0, str(Path(snakemake.scriptdir).parents[1]))  # noqa: F821
     import sph  # noqa: F401
 
-from sph.study import write_study
+from sph.study.tables import write_study
 
 smk = snakemake  # noqa: F821 - injected by Snakemake
 sys.stderr = open(smk.log[0], "w")

@@ -1,4 +1,4 @@
-"""results/report/index.html (Snakemake `script:` of landing_page); logic in sph.report."""
+"""results/report/index.html (Snakemake `script:` of landing_page); logic in sph.study.report."""
 import sys
 from pathlib import Path
 
@@ -8,7 +8,7 @@ except ImportError:
     sys.path.insert(0, str(Path(snakemake.scriptdir).parents[1]))  # noqa: F821
     import sph  # noqa: F401
 
-from sph.report import write_landing_page
+from sph.study.report import write_landing_page
 
 smk = snakemake  # noqa: F821 - injected by Snakemake
 sys.stderr = open(smk.log[0], "w")

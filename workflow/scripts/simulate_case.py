@@ -22,7 +22,7 @@ except ImportError:
 
 import yaml
 
-from sph.study import failed_case_dataset
+from sph.study.tables import failed_case_dataset
 
 smk = snakemake  # noqa: F821 - injected by Snakemake
 out = Path(smk.output.case)

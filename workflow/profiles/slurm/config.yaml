@@ -12,7 +12,7 @@
 #
 # Requests per job:
 # * simulate_case: memory and wall time come from the rule itself, per case, via
-#   sph.resources.estimate_resources (they grow with particles and steps, and
+#   sph.study.resources.estimate_resources (they grow with particles and steps, and
 #   double on the retry); cpus-per-task = the study's `threads` option.
 # * the other rules: set-resources below (a rule absent from the run is ignored).
 # This profile deliberately sets no `default-resources`, so that a site profile's
@@ -55,11 +55,11 @@ set-resources:
   landing_page:
     mem_mb: 1000
     runtime: 10
-  # analysis pages (active only when their studies are configured)
+  # analysis pages (active only when some study declares that analysis)
   tradeoff_analysis:
     mem_mb: 4000
     runtime: 30
-  extremes_analysis:
+  stability_analysis:
     mem_mb: 4000
     runtime: 30
   lean_analysis:

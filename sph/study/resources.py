@@ -9,7 +9,7 @@ request that fits the case instead of one blanket value::
         mem_mb=lambda wc, attempt: estimate_resources(params_of(wc), attempt)["mem_mb"],
         runtime=lambda wc, attempt: estimate_resources(params_of(wc), attempt)["runtime"],
 
-``python -m sph.resources particles=40000 t_end=0.6`` prints one estimate and
+``python -m sph.study.resources particles=40000 t_end=0.6`` prints one estimate and
 what it was computed from.
 
 Model (all numbers are module constants below, so they are easy to recalibrate):
@@ -93,7 +93,7 @@ def explain_resources(params: dict[str, Any], attempt: int = 1, *,
             "pairs_per_second": rate, "mem_mb": int(mem_mb), "runtime": int(runtime)}
 
 
-if __name__ == "__main__":  # python -m sph.resources key=value ...
+if __name__ == "__main__":  # python -m sph.study.resources key=value ...
     import sys
 
     import yaml

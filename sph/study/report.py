@@ -21,7 +21,8 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 import pandas as pd
 
-from sph import study as study_lib
+from . import config as study_config
+from . import tables as study_tables
 
 PACKAGES = ("sph", "numpy", "scipy", "numba", "xarray", "pandas", "netCDF4", "matplotlib",
             "snakemake", "papermill", "nbconvert")
@@ -110,7 +111,7 @@ SUMMARY_COLUMNS = ("case", "status", "divergence_reason", "fluid_particles", "me
 
 def _study_section(study: str, spec: Mapping[str, Any], results: Path, report_dir: Path,
                    parts: list[str]) -> float:
-    from sph import plotting
+    from . import plotting
 
     tables = results / study / "tables"
     cases = pd.read_csv(tables / "cases.csv")
@@ -125,7 +126,7 @@ def _study_section(study: str, spec: Mapping[str, Any], results: Path, report_di
         f"<p>Grid: {_escape(grid_text)}.<br>Fixed: {_escape(fixed_text)}.<br>"
         f"{len(cases)} cases: " + ", ".join(
             f"<span class='status-{s}'>{counts.get(s, 0)} {s}</span>"
-            for s in study_lib.STATUSES) + ".</p>")
+            for s in study_tables.STATUSES) + ".</p>")
     study_page = report_dir / study / "study.html"
     if study_page.exists():
         parts.append(f"<p><a href='{_rel(study_page, report_dir)}'>Study notebook</a> "
@@ -143,7 +144,7 @@ def _study_section(study: str, spec: Mapping[str, Any], results: Path, report_di
         parts.append("<h3>The thesis's Tables 5 and 6, rebuilt from our runs</h3>"
                      "<p>Metric: the thesis's relative error (<code>error_thesis</code>) at the "
                      "final output and averaged over output times.</p>")
-        for title, table in study_lib.thesis_tables(comparison).items():
+        for title, table in study_tables.thesis_tables(comparison).items():
             parts.append(f"<h4>{_escape(title)}</h4>" + table_html(table.reset_index()))
         parts.append(f"<img alt='thesis against ours' "
                      f"src='{figure_to_data_uri(plotting.thesis_vs_ours(comparison))}'>")
@@ -184,7 +185,7 @@ def render_landing_page(config: Mapping[str, Any], studies: Iterable[str],
 <h1>SPH start-up Poiseuille flow: study results</h1>
 <p>Generated {generated:%Y-%m-%d %H:%M:%S %Z} by <code>snakemake</code> (rule landing_page).
 Config digest (sha256 of the canonical JSON, first 16 hex digits):
-<code>{study_lib.config_digest(config)}</code>.</p>
+<code>{study_config.config_digest(config)}</code>.</p>
 <p>Total compute time: {solver_seconds:.1f} s in the solver (sum of the cases'
 <code>wall_seconds</code>); {job_seconds:.1f} s over all finished jobs (sum of
 Snakemake benchmark files, this page excluded).</p>

@@ -2,7 +2,7 @@
 Figure and draws nothing else; the notebooks only call these.
 
 Case figures take a case Dataset (see INTERFACE.md); study figures take the
-tables written by :mod:`sph.study` (pandas DataFrames).
+tables written by :mod:`sph.study.tables` (pandas DataFrames).
 """
 from __future__ import annotations
 
