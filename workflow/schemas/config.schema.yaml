@@ -23,6 +23,9 @@ properties:
                   type: string
                   enum:
                   - poiseuille
+                  - pipe
+                  - couette
+                  - taylor_green
                 description: 'values to sweep: case set-up [-]'
               kernel:
                 type: array
@@ -231,14 +234,18 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'wall-particle velocity for the viscous term: per-pair linear extrapolation
-                    (Morris 1997) or Shepard mirror (Adami 2012) [-]'
+                  description: 'wall-particle velocity for the viscous term: wall-normal quadratic extrapolation
+                    with the curvature the momentum balance gives at a no-slip wall (see sph.equations),
+                    per-pair linear extrapolation (Morris 1997) or Shepard mirror (Adami 2012) [-]'
                   type: string
                   enum:
+                  - quadratic
                   - morris
                   - adami
-                description: 'values to sweep: wall-particle velocity for the viscous term: per-pair linear
-                  extrapolation (Morris 1997) or Shepard mirror (Adami 2012) [-]'
+                description: 'values to sweep: wall-particle velocity for the viscous term: wall-normal
+                  quadratic extrapolation with the curvature the momentum balance gives at a no-slip wall
+                  (see sph.equations), per-pair linear extrapolation (Morris 1997) or Shepard mirror (Adami
+                  2012) [-]'
               wall_layers:
                 type: array
                 minItems: 1
@@ -297,12 +304,30 @@ properties:
                 uniqueItems: true
                 items:
                   description: time step / stable estimate min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu)
-                    [-]
-                  type: number
+                    (null = the kernel's default, see sph.kernels) [-]
+                  type:
+                  - number
+                  - 'null'
                   exclusiveMinimum: 0.0
                   maximum: 100.0
                 description: 'values to sweep: time step / stable estimate min(0.25 h/(c0+v), 0.25 sqrt(h/F),
-                  0.125 h^2/nu) [-]'
+                  0.125 h^2/nu) (null = the kernel''s default, see sph.kernels) [-]'
+              particle_mass:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'fluid particle masses: consistent = scaled until the initial summation
+                    density is rho0 at every particle (no start-up pressure on rings, near curved walls
+                    or in disorder); lattice = rho0 x the particle''s volume on the ideal lattice [-]'
+                  type: string
+                  enum:
+                  - consistent
+                  - lattice
+                description: 'values to sweep: fluid particle masses: consistent = scaled until the initial
+                  summation density is rho0 at every particle (no start-up pressure on rings, near curved
+                  walls or in disorder); lattice = rho0 x the particle''s volume on the ideal lattice
+                  [-]'
               layout:
                 type: array
                 minItems: 1
@@ -393,6 +418,9 @@ properties:
                 type: string
                 enum:
                 - poiseuille
+                - pipe
+                - couette
+                - taylor_green
               kernel:
                 description: smoothing kernel [-]
                 type: string
@@ -501,10 +529,12 @@ properties:
                   README 'Accuracy') [-]
                 type: boolean
               wall_velocity:
-                description: 'wall-particle velocity for the viscous term: per-pair linear extrapolation
-                  (Morris 1997) or Shepard mirror (Adami 2012) [-]'
+                description: 'wall-particle velocity for the viscous term: wall-normal quadratic extrapolation
+                  with the curvature the momentum balance gives at a no-slip wall (see sph.equations),
+                  per-pair linear extrapolation (Morris 1997) or Shepard mirror (Adami 2012) [-]'
                 type: string
                 enum:
+                - quadratic
                 - morris
                 - adami
               wall_layers:
@@ -534,10 +564,20 @@ properties:
                 maximum: 10000.0
               dt_factor:
                 description: time step / stable estimate min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu)
-                  [-]
-                type: number
+                  (null = the kernel's default, see sph.kernels) [-]
+                type:
+                - number
+                - 'null'
                 exclusiveMinimum: 0.0
                 maximum: 100.0
+              particle_mass:
+                description: 'fluid particle masses: consistent = scaled until the initial summation density
+                  is rho0 at every particle (no start-up pressure on rings, near curved walls or in disorder);
+                  lattice = rho0 x the particle''s volume on the ideal lattice [-]'
+                type: string
+                enum:
+                - consistent
+                - lattice
               layout:
                 description: initial particle layout (lattice = isotropic; the others are the thesis's)
                   [-]
