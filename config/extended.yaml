@@ -48,6 +48,48 @@ studies:
       output_interval: 0.01
     case_notebooks: false
 
+  tradeoff_pipe:
+    description: "Speed against accuracy, 3D pipe: five kernels x 10/20 particles across, shortest segment, to steady state (nu t / R^2 = 2)"
+    analysis: tradeoff
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      particles_across: [10, 20]
+    fixed:
+      scene: pipe
+      length_ratio: 0
+      t_end: 0.5
+      output_interval: 0.01
+    case_notebooks: false
+
+  tradeoff_couette:
+    description: "Speed against accuracy, start-up Couette flow: five kernels x 10/20/40 particles across, to steady state (nu t / D^2 = 1)"
+    analysis: tradeoff
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      particles_across: [10, 20, 40]
+    fixed:
+      scene: couette
+      length_ratio: 0
+      t_end: 1.0
+      output_interval: 0.02
+    case_notebooks: false
+
+  # ---- planar channel against round pipe (the thesis's model against the real pipe) ----
+  channel_pipe:
+    description: "The thesis's grid (kernel x resolution x diameter) on the planar channel and the 3D pipe, matched by particles across (17 and 29: the thesis's 900 and 2500 over 3 diameters), driven by the thesis's body force and by the same centre-line velocity"
+    analysis: scenes
+    grid:
+      scene: [poiseuille, pipe]
+      forcing: [thesis, v0]
+      kernel: [gaussian, quadratic]
+      particles_across: [17, 29]
+      diameter: [1.0e-3, 2.0e-3]
+    fixed:
+      length_ratio: 0
+      t_end: 0.6
+      output_interval: 0.01
+    case_notebooks: true
+
   # ---- stability map: one axis at a time around the default (20 across) ----
   extremes_dt:
     description: "Stability: time step factor (dt / the stable estimate)"

@@ -116,8 +116,12 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
     _P("density", 1000.0, "kg m-3", float, "rest density rho0", 0.0, 1e5, exclusive_minimum=True),
     _P("v0", 1.25e-5, "m s-1", float, "steady centre-line velocity; sets the body force "
        "F = 2 nu v0 / d^2 (thesis eq. 1.48)", 0.0, 1e3, exclusive_minimum=True),
-    _P("body_force", None, "m s-2", float, "body force along x (null = 2 nu v0 / d^2)",
+    _P("body_force", None, "m s-2", float, "body force along x (null = from v0 and forcing)",
        -1e6, 1e6, nullable=True),
+    _P("forcing", "v0", "-", str, "what the derived body force matches: v0 = the steady "
+       "centre-line velocity v0 in this scene (channel F = 2 nu v0 / d^2, pipe 4 nu v0 / R^2); "
+       "thesis = the planar channel's F = 2 nu v0 / d^2 in every scene (the thesis's driving: "
+       "a round pipe then reaches v0 / 2)", choices=("v0", "thesis")),
     _P("eos", "tait", "-", str, "equation of state", choices=("tait", "linear")),
     _P("gamma", 7.0, "-", float, "Tait exponent", 1.0, 20.0),
     _P("sound_speed_factor", 10.0, "-", float, "artificial sound speed c0 / v0", 0.0, 1e6,

@@ -21,8 +21,11 @@ EXACT_SOURCE = "start-up pipe flow, Bessel series (e.g. Batchelor 1967, sect. 4.
 
 
 def body_force(p: dict) -> float:
+    """F = 4 nu v0 / R^2, or the planar channel's 2 nu v0 / R^2 with forcing: thesis."""
     radius = p["diameter"] / 2
-    return p["body_force"] if p["body_force"] is not None else 4 * p["viscosity"] * p["v0"] / radius**2
+    if p["body_force"] is not None:
+        return p["body_force"]
+    return (2 if p["forcing"] == "thesis" else 4) * p["viscosity"] * p["v0"] / radius**2
 
 
 def reference_speed(p: dict) -> float:

@@ -18,6 +18,8 @@ EXACT_SOURCE = "Taylor & Green 1937 (2D decaying vortex)"
 
 
 def geometry(p: dict) -> dict:
+    if p["forcing"] != "v0":
+        raise ParameterError("forcing", p["forcing"], "v0 for scene taylor_green (it has no body force)")
     if p["body_force"] not in (None, 0.0):
         raise ParameterError("body_force", p["body_force"], "null or 0 for scene taylor_green")
     g = layout.spacing(dict(p, length_ratio=1.0), p["diameter"])

@@ -24,7 +24,7 @@ import yaml
 from sph import params as sph_params
 
 #: The analysis pages a study can feed (its ``analysis`` option).
-ANALYSES = ("tradeoff", "stability", "lean")
+ANALYSES = ("tradeoff", "stability", "lean", "scenes")
 #: Grid keys that do not count as the swept axis of a stability study.
 STABILITY_NON_AXES = ("kernel", "scene")
 #: Parameters that are per-study options rather than grid/fixed values.
@@ -39,8 +39,10 @@ STUDY_OPTIONS = {
     "analysis": {"type": "string", "enum": list(ANALYSES),
                  "description": "the analysis page this study feeds: tradeoff (speed "
                                 "against accuracy), stability (one axis of the stability "
-                                "map: grid = kernel x that axis) or lean (segment length, "
-                                "fixed h against the thesis grid)"},
+                                "map: grid = kernel x that axis), lean (segment length, "
+                                "fixed h against the thesis grid) or scenes (planar "
+                                "channel against round pipe: grid with scene poiseuille "
+                                "and pipe)"},
 }
 #: sph parameters the config may not set in grid/fixed (they are study options).
 RESERVED_PARAMETERS = ("threads",)

@@ -1,7 +1,7 @@
 """Figures of one case and of a study. Every function returns a matplotlib
 Figure and draws nothing else; the notebooks only call these.
 
-Case figures take a case Dataset (see INTERFACE.md); study figures take the
+Case figures take a case Dataset (README, "Output"); study figures take the
 tables written by :mod:`sph.study.tables` (pandas DataFrames).
 """
 from __future__ import annotations
@@ -13,14 +13,15 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-METRIC_LABELS = {"error_l2": "relative L2 error", "error_max": "max error / v0",
+METRIC_LABELS = {"error_l2": "relative L2 error", "error_max": "max error / reference speed",
                  "error_thesis": "thesis error (mean relative, per bin)"}
 STATUS_MARKERS = {"completed": "o", "diverged": "x", "failed": "s"}
 
 
 def _title(ds: xr.Dataset) -> str:
     attrs = ds.attrs
-    parts = [str(attrs.get("kernel", "")), f"{attrs.get('fluid_particles', '?')} particles",
+    parts = [str(attrs.get("scene", "")), str(attrs.get("kernel", "")),
+             f"{attrs.get('fluid_particles', '?')} particles",
              f"D = {float(attrs.get('diameter', np.nan)):g} m"]
     status = attrs.get("status", "")
     if status and status != "completed":
@@ -36,65 +37,134 @@ def pick_times(times: np.ndarray, count: int) -> np.ndarray:
     return np.unique(np.round(np.linspace(0, len(times) - 1, count)).astype(int))
 
 
+def profile_coordinate(ds: xr.Dataset) -> str:
+    """The coordinate the velocity profile is binned over: y (planar) or r (pipe)."""
+    if "velocity_profile" in ds:
+        return ds["velocity_profile"].dims[-1]
+    return str(ds.attrs.get("profile_coordinate", "")) or "y"
+
+
+def _message(ax, text):
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes)
+
+
 def velocity_profiles(ds: xr.Dataset, count: int = 5) -> plt.Figure:
-    """Velocity profile across the channel, numeric (markers) against the
-    analytic start-up solution (lines), at ``count`` output times: 2 lines per time."""
+    """Velocity profile along the scene's profile coordinate (y across the channel, r
+    from the pipe axis), numeric (markers) against the exact solution (lines), at
+    ``count`` output times: 2 lines per time."""
     fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
     times = ds["time"].values if "time" in ds.coords else np.zeros(0)
     if "velocity_profile" not in ds or len(times) == 0:
-        ax.text(0.5, 0.5, "no output (case " + str(ds.attrs.get("status", "?")) + ")",
-                ha="center", va="center", transform=ax.transAxes)
+        _message(ax, "no profile (case " + str(ds.attrs.get("status", "?")) + ")"
+                 if "velocity_profile" in ds or not ds.sizes.get("time", 0)
+                 else "this scene has no velocity profile")
         return fig
-    y = ds["y"].values / float(ds.attrs.get("diameter", 1.0))
+    name = profile_coordinate(ds)
+    coordinate = ds[name].values / float(ds.attrs.get("diameter", 1.0))
     colours = plt.cm.viridis(np.linspace(0, 0.9, len(pick_times(times, count))))
     for colour, index in zip(colours, pick_times(times, count)):
         label = f"t = {times[index]:.3g} s"
-        ax.plot(y, ds["velocity_profile_exact"].values[index], "-", color=colour, lw=1.2)
-        ax.plot(y, ds["velocity_profile"].values[index], "o", color=colour, ms=3.5,
+        ax.plot(coordinate, ds["velocity_profile_exact"].values[index], "-", color=colour,
+                lw=1.2)
+        ax.plot(coordinate, ds["velocity_profile"].values[index], "o", color=colour, ms=3.5,
                 label=label)
-    ax.set_xlabel("y / D")
+    ax.set_xlabel(f"{name} / D")
     ax.set_ylabel("u_x [m/s]")
-    ax.set_title(_title(ds) + "\nmarkers: SPH, lines: analytic", fontsize=10)
+    ax.set_title(_title(ds) + "\nmarkers: SPH, lines: exact", fontsize=10)
     ax.legend(fontsize=8)
     return fig
 
 
 def particle_snapshots(ds: xr.Dataset) -> plt.Figure:
-    """Particle positions at the first and last output, coloured by u_x, wall
-    particles in grey: one axes per snapshot."""
+    """Particle positions at the first and last output, coloured by u_x, wall particles
+    in grey: one row per snapshot; a 3D case shows a cross-section (y, z) and a side view
+    (x, y of the particles within half a spacing of z = 0)."""
     count = int(ds.sizes.get("snapshot", 0))
-    fig, axes = plt.subplots(max(count, 1), 1, figsize=(7.0, 2.2 * max(count, 1) + 0.6),
+    three = "position_z" in ds
+    columns = 2 if three else 1
+    fig, axes = plt.subplots(max(count, 1), columns,
+                             figsize=(7.0 if not three else 9.0, 2.2 * max(count, 1) + 0.6
+                                      if not three else 3.4 * max(count, 1) + 0.6),
                              layout="constrained", squeeze=False)
-    axes = axes[:, 0]
     if count == 0 or "position_x" not in ds:
-        axes[0].text(0.5, 0.5, "no snapshot", ha="center", va="center",
-                     transform=axes[0].transAxes)
+        _message(axes[0, 0], "no snapshot")
         return fig
     velocity = ds["velocity_x"].values
     finite = velocity[np.isfinite(velocity)]
     vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
-    for index, ax in enumerate(axes):
-        if "wall_position_x" in ds:
-            ax.scatter(ds["wall_position_x"].values, ds["wall_position_y"].values, s=2,
-                       c="0.6", marker="s", linewidths=0)
-        points = ax.scatter(ds["position_x"].values[index], ds["position_y"].values[index],
-                            c=velocity[index], s=4, cmap="viridis", vmin=vmin, vmax=vmax,
-                            linewidths=0)
-        ax.set_aspect("equal")
-        ax.set_ylabel("y [m]")
-        ax.set_title(f"t = {float(ds['snapshot_time'].values[index]):.3g} s", fontsize=9)
-    axes[-1].set_xlabel("x [m]")
-    fig.colorbar(points, ax=list(axes), label="u_x [m/s]", shrink=0.9)
+    style = dict(cmap="viridis", vmin=vmin, vmax=vmax, linewidths=0)
+    wall = {c: ds[f"wall_position_{c}"].values for c in "xyz" if f"wall_position_{c}" in ds}
+    for index in range(count):
+        x, y = ds["position_x"].values[index], ds["position_y"].values[index]
+        title = f"t = {float(ds['snapshot_time'].values[index]):.3g} s"
+        if three:
+            z = ds["position_z"].values[index]
+            section, side = axes[index]
+            first_layer = x < np.nanmin(x) + float(ds.attrs.get("dx", np.inf))
+            if wall:
+                layer = wall["x"] < np.nanmin(wall["x"]) + float(ds.attrs.get("dx", np.inf))
+                section.scatter(wall["y"][layer], wall["z"][layer], s=3, c="0.6", marker="s",
+                                linewidths=0)
+            points = section.scatter(y[first_layer], z[first_layer], c=velocity[index][first_layer],
+                                     s=8, **style)
+            section.set(aspect="equal", xlabel="y [m]", ylabel="z [m]",
+                        title=f"cross-section, {title}")
+            slab = np.abs(z) < 0.5 * float(ds.attrs.get("dx", np.inf))
+            if wall:
+                near = np.abs(wall["z"]) < 0.5 * float(ds.attrs.get("dx", np.inf))
+                side.scatter(wall["x"][near], wall["y"][near], s=3, c="0.6", marker="s",
+                             linewidths=0)
+            side.scatter(x[slab], y[slab], c=velocity[index][slab], s=8, **style)
+            side.set(aspect="equal", xlabel="x [m]", ylabel="y [m]", title=f"side view, {title}")
+        else:
+            ax = axes[index, 0]
+            if wall:
+                ax.scatter(wall["x"], wall["y"], s=2, c="0.6", marker="s", linewidths=0)
+            points = ax.scatter(x, y, c=velocity[index], s=4, **style)
+            ax.set(aspect="equal", ylabel="y [m]", title=title)
+            if index == count - 1:
+                ax.set_xlabel("x [m]")
+    fig.colorbar(points, ax=list(axes.ravel()), label="u_x [m/s]", shrink=0.9)
     fig.suptitle(_title(ds), fontsize=10)
     return fig
 
 
-def error_vs_time(ds: xr.Dataset, metrics: Sequence[str] = tuple(METRIC_LABELS)) -> plt.Figure:
-    """The error metrics over time, one line per metric present (in percent);
+def scene_quantities(ds: xr.Dataset) -> plt.Figure | None:
+    """The scene's own quantities over time against their exact values: the volume flux
+    of the pipe, the kinetic energy decay of the Taylor-Green vortex (None otherwise)."""
+    pairs = [("flux_ratio", "flux_ratio_exact", "volume flux / steady flux")]
+    if "kinetic_energy_ratio" in ds:
+        from sph.analytic import taylor_green
+
+        exact = taylor_green.kinetic_energy_ratio(ds["time"].values,
+                                                  float(ds.attrs["segment_length"]),
+                                                  float(ds.attrs["viscosity"]))
+        ds = ds.assign(kinetic_energy_ratio_exact=("time", np.asarray(exact)))
+        pairs.append(("kinetic_energy_ratio", "kinetic_energy_ratio_exact",
+                      "kinetic energy / initial"))
+    present = [p for p in pairs if p[0] in ds]
+    if not present or not ds.sizes.get("time", 0):
+        return None
+    fig, axes = plt.subplots(1, len(present), figsize=(6.4 * len(present), 3.8),
+                             layout="constrained", squeeze=False)
+    for ax, (name, exact, label) in zip(axes[0], present):
+        ax.plot(ds["time"].values, ds[exact].values, "-", color="k", lw=1.2, label="exact")
+        ax.plot(ds["time"].values, ds[name].values, "o", ms=3.5, label="SPH")
+        ax.set(xlabel="t [s]", ylabel=label, title=_title(ds))
+        ax.title.set_fontsize(10)
+        ax.legend(fontsize=8)
+    return fig
+
+
+def error_vs_time(ds: xr.Dataset, metrics: Sequence[str] | None = None) -> plt.Figure:
+    """The error metrics over time, one line per metric present with finite values (percent);
     a diverged case gets a dashed vertical line at the divergence time."""
     fig, ax = plt.subplots(figsize=(6.4, 3.8), layout="constrained")
+    if metrics is None:  # the three common errors and the scene's own (error_decay, ...)
+        metrics = list(METRIC_LABELS) + sorted(
+            name for name in ds.data_vars if name.startswith("error_") and name not in METRIC_LABELS)
     for metric in metrics:
-        if metric in ds and ds.sizes.get("time", 0):
+        if metric in ds and ds.sizes.get("time", 0) and np.isfinite(ds[metric].values).any():
             ax.plot(ds["time"].values, 100 * ds[metric].values, marker=".", ms=3,
                     label=METRIC_LABELS.get(metric, metric))
     divergence = float(ds.attrs.get("divergence_time", np.nan))

@@ -121,3 +121,52 @@ if LANDING_SECTIONS:
             "../envs/sph.yaml"
         script:
             "../scripts/speed_accuracy_section.py"
+
+
+# Planar channel against round pipe (studies with `analysis: scenes`).
+SCENE_STUDIES = study_lib.analysis_studies(STUDIES, "scenes")
+SCENE_CASES = {case: f"results/{study}/cases/{case}.nc" for study in SCENE_STUDIES
+               for case in CASES[study]}
+
+
+if SCENE_STUDIES:
+
+    rule channel_pipe_analysis:
+        input:
+            cases=list(SCENE_CASES.values()),
+            notebook=BASEDIR / "notebooks" / "channel_pipe.ipynb",
+        output:
+            notebook="results/analysis/notebooks/channel_pipe.ipynb",
+            html=report("results/report/channel_pipe/analysis.html",
+                        caption="../report/study_page.rst", category="channel_pipe",
+                        subcategory="Analysis"),
+        params:
+            parameters=lambda wc, input: {"case_files": resolved(SCENE_CASES),
+                                          "studies": SCENE_STUDIES},
+        log:
+            "results/analysis/logs/channel_pipe.log",
+        benchmark:
+            "results/analysis/benchmarks/channel_pipe.tsv"
+        conda:
+            "../envs/sph.yaml"
+        script:
+            "../scripts/render_notebook.py"
+
+    rule channel_pipe_section:
+        input:
+            cases=list(SCENE_CASES.values()),
+            page="results/report/channel_pipe/analysis.html",
+        output:
+            "results/report/sections/channel_pipe.html",
+        params:
+            case_files=SCENE_CASES,
+        log:
+            "results/analysis/logs/channel_pipe_section.log",
+        benchmark:
+            "results/analysis/benchmarks/channel_pipe_section.tsv"
+        conda:
+            "../envs/sph.yaml"
+        script:
+            "../scripts/channel_pipe_section.py"
+
+    LANDING_SECTIONS.append("results/report/sections/channel_pipe.html")

@@ -157,13 +157,30 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: body force along x (null = 2 nu v0 / d^2) [m s-2]
+                  description: body force along x (null = from v0 and forcing) [m s-2]
                   type:
                   - number
                   - 'null'
                   minimum: -1000000.0
                   maximum: 1000000.0
-                description: 'values to sweep: body force along x (null = 2 nu v0 / d^2) [m s-2]'
+                description: 'values to sweep: body force along x (null = from v0 and forcing) [m s-2]'
+              forcing:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'what the derived body force matches: v0 = the steady centre-line velocity
+                    v0 in this scene (channel F = 2 nu v0 / d^2, pipe 4 nu v0 / R^2); thesis = the planar
+                    channel''s F = 2 nu v0 / d^2 in every scene (the thesis''s driving: a round pipe then
+                    reaches v0 / 2) [-]'
+                  type: string
+                  enum:
+                  - v0
+                  - thesis
+                description: 'values to sweep: what the derived body force matches: v0 = the steady centre-line
+                  velocity v0 in this scene (channel F = 2 nu v0 / d^2, pipe 4 nu v0 / R^2); thesis =
+                  the planar channel''s F = 2 nu v0 / d^2 in every scene (the thesis''s driving: a round
+                  pipe then reaches v0 / 2) [-]'
               eos:
                 type: array
                 minItems: 1
@@ -490,12 +507,21 @@ properties:
                 exclusiveMinimum: 0.0
                 maximum: 1000.0
               body_force:
-                description: body force along x (null = 2 nu v0 / d^2) [m s-2]
+                description: body force along x (null = from v0 and forcing) [m s-2]
                 type:
                 - number
                 - 'null'
                 minimum: -1000000.0
                 maximum: 1000000.0
+              forcing:
+                description: 'what the derived body force matches: v0 = the steady centre-line velocity
+                  v0 in this scene (channel F = 2 nu v0 / d^2, pipe 4 nu v0 / R^2); thesis = the planar
+                  channel''s F = 2 nu v0 / d^2 in every scene (the thesis''s driving: a round pipe then
+                  reaches v0 / 2) [-]'
+                type: string
+                enum:
+                - v0
+                - thesis
               eos:
                 description: equation of state [-]
                 type: string
@@ -645,9 +671,11 @@ properties:
             - tradeoff
             - stability
             - lean
+            - scenes
             description: 'the analysis page this study feeds: tradeoff (speed against accuracy), stability
-              (one axis of the stability map: grid = kernel x that axis) or lean (segment length, fixed
-              h against the thesis grid)'
+              (one axis of the stability map: grid = kernel x that axis), lean (segment length, fixed
+              h against the thesis grid) or scenes (planar channel against round pipe: grid with scene
+              poiseuille and pipe)'
         required:
         - grid
         additionalProperties: false
