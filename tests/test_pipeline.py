@@ -20,6 +20,8 @@ TINY = {
     "studies": {
         # two short completed cases
         "tiny": {"grid": {"kernel": ["quintic", "cubic"]}, "fixed": dict(SHORT)},
+        # one 3D pipe case: case page with r profile and cross-section snapshots
+        "pipe": {"grid": {"scene": ["pipe"]}, "fixed": dict(SHORT)},
         # a time step 20 x the stable one: the solver reports "diverged" (exit 0)
         "unstable": {"grid": {"dt_factor": [20.0]},
                      "fixed": dict(SHORT, t_end=0.3, output_interval=0.05)},
@@ -108,7 +110,7 @@ def _tree(folder: Path) -> dict[str, int]:
 @pytest.mark.slow
 def test_end_to_end_writes_cases_tables_notebooks_and_report(tiny_run):
     results = tiny_run / "results"
-    for study, cases in [("tiny", ["kernel=quintic", "kernel=cubic"]),
+    for study, cases in [("tiny", ["kernel=quintic", "kernel=cubic"]), ("pipe", ["scene=pipe"]),
                          ("unstable", ["dt_factor=20"]), ("broken", ["particles_across=10000"])]:
         for case in cases:
             assert (results / study / "cases" / f"{case}.nc").is_file()
@@ -124,7 +126,7 @@ def test_end_to_end_writes_cases_tables_notebooks_and_report(tiny_run):
         assert "def " not in study_page and "import " not in study_page  # inputs hidden
     index = (results / "report" / "index.html").read_text()
     links = re.findall(r"href='([^']+)'", index)
-    assert len([link for link in links if link.endswith(".html")]) == 4 + 3
+    assert len([link for link in links if link.endswith(".html")]) == 5 + 4
     for link in links:
         if not link.startswith("#"):
             assert (results / "report" / link).is_file(), link
@@ -142,6 +144,13 @@ def test_diverged_and_failed_cases_are_reported_not_fatal(tiny_run):
     assert broken["status"] == "failed" and "exited with code 1" in broken["divergence_reason"]
     tiny = pd.read_csv(results / "tiny" / "tables" / "cases.csv")
     assert list(tiny["status"]) == ["completed", "completed"]
+    pipe = pd.read_csv(results / "pipe" / "tables" / "cases.csv").iloc[0]
+    assert pipe["status"] == "completed" and pipe["scene"] == "pipe"
+    pipe_page = (results / "report" / "pipe" / "cases" / "scene=pipe.html").read_text()
+    channel_page = (results / "report" / "tiny" / "cases" / "kernel=quintic.html").read_text()
+    # profile over r, cross-section and side view, errors, and the flux figure the channel lacks
+    assert pipe_page.count("data:image/png;base64,") == channel_page.count(
+        "data:image/png;base64,") + 1
     index = (results / "report" / "index.html").read_text()
     assert "<td class='text status-diverged'>diverged</td>" in index
     assert "<td class='text status-failed'>failed</td>" in index
@@ -174,7 +183,7 @@ def test_editing_the_solver_reruns_the_simulations(tiny_run, frozen_package):
     try:
         solver.write_text(originals[solver] + "\n# an edit\n")
         edited = snakemake(tiny_run, "-n", config=TINY, root=frozen_package)
-        assert job_counts(edited)["simulate_case"] == 4
+        assert job_counts(edited)["simulate_case"] == 5
         solver.write_text(originals[solver])
         plotting.write_text(originals[plotting] + "\n# not part of the solver\n")
         unchanged = snakemake(tiny_run, "-n", config=TINY, root=frozen_package)
