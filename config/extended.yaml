@@ -88,7 +88,7 @@ studies:
       length_ratio: 0
       t_end: 0.6
       output_interval: 0.01
-    case_notebooks: true
+    case_notebooks: false
 
   # ---- stability map: one axis at a time around the default (20 across) ----
   extremes_dt:

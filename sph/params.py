@@ -96,14 +96,18 @@ def _looks_numeric(text: str) -> bool:
 
 _P = Parameter
 PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
-    _P("scene", "poiseuille", "-", str, "case set-up", choices=SCENES),
+    _P("scene", "poiseuille", "-", str, "flow (sph/scenes/): poiseuille = start-up planar channel "
+       "(the thesis's model), pipe = start-up flow in a 3D circular pipe, couette = start-up "
+       "plane Couette flow, taylor_green = decaying 2D vortex in a periodic box", choices=SCENES),
     _P("kernel", "quintic", "-", str, "smoothing kernel", choices=KERNELS),
     _P("particles", 2500, "-", int, "fluid particles in the segment, as the thesis counts them "
-       "(isotropic spacing: particles across ~ sqrt(particles / length_ratio)); null when "
+       "(isotropic spacing: particles across ~ sqrt(particles / length_ratio), in the pipe "
+       "(4 particles / (pi length_ratio))^(1/3)); null when "
        "particles_across is given", 4, 10_000_000, nullable=True),
-    _P("particles_across", None, "-", int, "fluid particles across the diameter; "
-       "overrides particles", 2, 10_000, nullable=True),
-    _P("diameter", 1e-3, "m", float, "channel width D (walls at y = +-D/2)", 0.0, 100.0,
+    _P("particles_across", None, "-", int, "fluid particles across D (channel width, pipe "
+       "diameter, Couette gap, Taylor-Green box side); overrides particles", 2, 10_000, nullable=True),
+    _P("diameter", 1e-3, "m", float, "D: channel width (walls at y = +-D/2), pipe "
+       "diameter, Couette gap or Taylor-Green box side", 0.0, 100.0,
        exclusive_minimum=True),
     _P("length_ratio", 3.0, "-", float, "periodic segment length / diameter (the thesis's Lr); "
        "0 = the shortest segment the kernel support allows", 0.0, 1000.0),
@@ -114,8 +118,9 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
     _P("viscosity", 1e-6, "m2 s-1", float, "kinematic viscosity nu", 0.0, 1.0,
        exclusive_minimum=True),
     _P("density", 1000.0, "kg m-3", float, "rest density rho0", 0.0, 1e5, exclusive_minimum=True),
-    _P("v0", 1.25e-5, "m s-1", float, "steady centre-line velocity; sets the body force "
-       "F = 2 nu v0 / d^2 (thesis eq. 1.48)", 0.0, 1e3, exclusive_minimum=True),
+    _P("v0", 1.25e-5, "m s-1", float, "steady centre-line velocity (poiseuille: F = "
+       "2 nu v0 / d^2, thesis eq. 1.48; pipe: F = 4 nu v0 / R^2), wall speed (couette) or "
+       "vortex amplitude (taylor_green)", 0.0, 1e3, exclusive_minimum=True),
     _P("body_force", None, "m s-2", float, "body force along x (null = from v0 and forcing)",
        -1e6, 1e6, nullable=True),
     _P("forcing", "v0", "-", str, "what the derived body force matches: v0 = the steady "
@@ -124,7 +129,8 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        "a round pipe then reaches v0 / 2)", choices=("v0", "thesis")),
     _P("eos", "tait", "-", str, "equation of state", choices=("tait", "linear")),
     _P("gamma", 7.0, "-", float, "Tait exponent", 1.0, 20.0),
-    _P("sound_speed_factor", 10.0, "-", float, "artificial sound speed c0 / v0", 0.0, 1e6,
+    _P("sound_speed_factor", 10.0, "-", float, "artificial sound speed c0 / reference speed "
+       "(v0, or the steady centre-line velocity of an overridden body force)", 0.0, 1e6,
        exclusive_minimum=True),
     _P("density_method", "summation", "-", str, "density from kernel summation or the "
        "continuity equation", choices=("summation", "continuity")),
@@ -140,7 +146,8 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        choices=("quadratic", "morris", "adami")),
     _P("wall_layers", None, "-", int, "wall particle layers (null = enough for the kernel "
        "support)", 1, 50, nullable=True),
-    _P("walls", True, "-", bool, "no-slip walls at y = +-D/2; false = periodic in y too"),
+    _P("walls", True, "-", bool, "poiseuille: no-slip walls at y = +-D/2; false = "
+       "periodic in y too (exact solution u = F t)"),
     _P("artificial_viscosity", 0.0, "-", float, "Monaghan artificial viscosity alpha "
        "(thesis eq. 1.45; 0 = off)", 0.0, 10.0),
     _P("t_end", 0.6, "s", float, "simulated time", 0.0, 1e4, exclusive_minimum=True),
@@ -158,11 +165,12 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
     _P("jitter", 0.0, "-", float, "random displacement of each initial fluid particle, "
        "as a fraction of the spacing (uniform in a square)", 0.0, 0.5),
     _P("seed", 0, "-", int, "seed for the random layout and the jitter", 0, 2**32 - 1),
-    _P("profile_bins", None, "-", int, "bins of the velocity profile across y "
-       "(null = particles across)", 2, 10_000, nullable=True),
+    _P("profile_bins", None, "-", int, "bins of the velocity profile across y (or "
+       "along r in the pipe; null = particles across, half of them in the pipe)", 2, 10_000, nullable=True),
     _P("density_tolerance", 0.1, "-", float, "diverged when max |rho/rho0 - 1| exceeds this",
        0.0, 10.0, exclusive_minimum=True),
-    _P("speed_bound", 10.0, "-", float, "diverged when a particle speed exceeds this x v0",
+    _P("speed_bound", 10.0, "-", float, "diverged when a particle speed exceeds this "
+       "x the reference speed (see sound_speed_factor)",
        1.0, 1e9),
     _P("neighbour_skin", 0.5, "-", float, "Verlet-list skin / particle spacing", 0.0, 5.0),
     _P("threads", 1, "-", int, "threads for the particle loops", 1, 256, physics=False),

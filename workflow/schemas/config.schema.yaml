@@ -19,14 +19,18 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: case set-up [-]
+                  description: 'flow (sph/scenes/): poiseuille = start-up planar channel (the thesis''s
+                    model), pipe = start-up flow in a 3D circular pipe, couette = start-up plane Couette
+                    flow, taylor_green = decaying 2D vortex in a periodic box [-]'
                   type: string
                   enum:
                   - poiseuille
                   - pipe
                   - couette
                   - taylor_green
-                description: 'values to sweep: case set-up [-]'
+                description: 'values to sweep: flow (sph/scenes/): poiseuille = start-up planar channel
+                  (the thesis''s model), pipe = start-up flow in a 3D circular pipe, couette = start-up
+                  plane Couette flow, taylor_green = decaying 2D vortex in a periodic box [-]'
               kernel:
                 type: array
                 minItems: 1
@@ -47,39 +51,42 @@ properties:
                 uniqueItems: true
                 items:
                   description: 'fluid particles in the segment, as the thesis counts them (isotropic spacing:
-                    particles across ~ sqrt(particles / length_ratio)); null when particles_across is
-                    given [-]'
+                    particles across ~ sqrt(particles / length_ratio), in the pipe (4 particles / (pi
+                    length_ratio))^(1/3)); null when particles_across is given [-]'
                   type:
                   - integer
                   - 'null'
                   minimum: 4
                   maximum: 10000000
                 description: 'values to sweep: fluid particles in the segment, as the thesis counts them
-                  (isotropic spacing: particles across ~ sqrt(particles / length_ratio)); null when particles_across
-                  is given [-]'
+                  (isotropic spacing: particles across ~ sqrt(particles / length_ratio), in the pipe (4
+                  particles / (pi length_ratio))^(1/3)); null when particles_across is given [-]'
               particles_across:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: fluid particles across the diameter; overrides particles [-]
+                  description: fluid particles across D (channel width, pipe diameter, Couette gap, Taylor-Green
+                    box side); overrides particles [-]
                   type:
                   - integer
                   - 'null'
                   minimum: 2
                   maximum: 10000
-                description: 'values to sweep: fluid particles across the diameter; overrides particles
-                  [-]'
+                description: 'values to sweep: fluid particles across D (channel width, pipe diameter,
+                  Couette gap, Taylor-Green box side); overrides particles [-]'
               diameter:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: channel width D (walls at y = +-D/2) [m]
+                  description: 'D: channel width (walls at y = +-D/2), pipe diameter, Couette gap or Taylor-Green
+                    box side [m]'
                   type: number
                   exclusiveMinimum: 0.0
                   maximum: 100.0
-                description: 'values to sweep: channel width D (walls at y = +-D/2) [m]'
+                description: 'values to sweep: D: channel width (walls at y = +-D/2), pipe diameter, Couette
+                  gap or Taylor-Green box side [m]'
               length_ratio:
                 type: array
                 minItems: 1
@@ -145,13 +152,15 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: steady centre-line velocity; sets the body force F = 2 nu v0 / d^2 (thesis
-                    eq. 1.48) [m s-1]
+                  description: 'steady centre-line velocity (poiseuille: F = 2 nu v0 / d^2, thesis eq.
+                    1.48; pipe: F = 4 nu v0 / R^2), wall speed (couette) or vortex amplitude (taylor_green)
+                    [m s-1]'
                   type: number
                   exclusiveMinimum: 0.0
                   maximum: 1000.0
-                description: 'values to sweep: steady centre-line velocity; sets the body force F = 2
-                  nu v0 / d^2 (thesis eq. 1.48) [m s-1]'
+                description: 'values to sweep: steady centre-line velocity (poiseuille: F = 2 nu v0 /
+                  d^2, thesis eq. 1.48; pipe: F = 4 nu v0 / R^2), wall speed (couette) or vortex amplitude
+                  (taylor_green) [m s-1]'
               body_force:
                 type: array
                 minItems: 1
@@ -207,11 +216,13 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: artificial sound speed c0 / v0 [-]
+                  description: artificial sound speed c0 / reference speed (v0, or the steady centre-line
+                    velocity of an overridden body force) [-]
                   type: number
                   exclusiveMinimum: 0.0
                   maximum: 1000000.0
-                description: 'values to sweep: artificial sound speed c0 / v0 [-]'
+                description: 'values to sweep: artificial sound speed c0 / reference speed (v0, or the
+                  steady centre-line velocity of an overridden body force) [-]'
               density_method:
                 type: array
                 minItems: 1
@@ -281,9 +292,11 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: no-slip walls at y = +-D/2; false = periodic in y too [-]
+                  description: 'poiseuille: no-slip walls at y = +-D/2; false = periodic in y too (exact
+                    solution u = F t) [-]'
                   type: boolean
-                description: 'values to sweep: no-slip walls at y = +-D/2; false = periodic in y too [-]'
+                description: 'values to sweep: poiseuille: no-slip walls at y = +-D/2; false = periodic
+                  in y too (exact solution u = F t) [-]'
               artificial_viscosity:
                 type: array
                 minItems: 1
@@ -387,14 +400,15 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: bins of the velocity profile across y (null = particles across) [-]
+                  description: bins of the velocity profile across y (or along r in the pipe; null = particles
+                    across, half of them in the pipe) [-]
                   type:
                   - integer
                   - 'null'
                   minimum: 2
                   maximum: 10000
-                description: 'values to sweep: bins of the velocity profile across y (null = particles
-                  across) [-]'
+                description: 'values to sweep: bins of the velocity profile across y (or along r in the
+                  pipe; null = particles across, half of them in the pipe) [-]'
               density_tolerance:
                 type: array
                 minItems: 1
@@ -410,11 +424,13 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: diverged when a particle speed exceeds this x v0 [-]
+                  description: diverged when a particle speed exceeds this x the reference speed (see
+                    sound_speed_factor) [-]
                   type: number
                   minimum: 1.0
                   maximum: 1000000000.0
-                description: 'values to sweep: diverged when a particle speed exceeds this x v0 [-]'
+                description: 'values to sweep: diverged when a particle speed exceeds this x the reference
+                  speed (see sound_speed_factor) [-]'
               neighbour_skin:
                 type: array
                 minItems: 1
@@ -431,7 +447,9 @@ properties:
             type: object
             properties:
               scene:
-                description: case set-up [-]
+                description: 'flow (sph/scenes/): poiseuille = start-up planar channel (the thesis''s
+                  model), pipe = start-up flow in a 3D circular pipe, couette = start-up plane Couette
+                  flow, taylor_green = decaying 2D vortex in a periodic box [-]'
                 type: string
                 enum:
                 - poiseuille
@@ -449,22 +467,24 @@ properties:
                 - wendland
               particles:
                 description: 'fluid particles in the segment, as the thesis counts them (isotropic spacing:
-                  particles across ~ sqrt(particles / length_ratio)); null when particles_across is given
-                  [-]'
+                  particles across ~ sqrt(particles / length_ratio), in the pipe (4 particles / (pi length_ratio))^(1/3));
+                  null when particles_across is given [-]'
                 type:
                 - integer
                 - 'null'
                 minimum: 4
                 maximum: 10000000
               particles_across:
-                description: fluid particles across the diameter; overrides particles [-]
+                description: fluid particles across D (channel width, pipe diameter, Couette gap, Taylor-Green
+                  box side); overrides particles [-]
                 type:
                 - integer
                 - 'null'
                 minimum: 2
                 maximum: 10000
               diameter:
-                description: channel width D (walls at y = +-D/2) [m]
+                description: 'D: channel width (walls at y = +-D/2), pipe diameter, Couette gap or Taylor-Green
+                  box side [m]'
                 type: number
                 exclusiveMinimum: 0.0
                 maximum: 100.0
@@ -501,8 +521,9 @@ properties:
                 exclusiveMinimum: 0.0
                 maximum: 100000.0
               v0:
-                description: steady centre-line velocity; sets the body force F = 2 nu v0 / d^2 (thesis
-                  eq. 1.48) [m s-1]
+                description: 'steady centre-line velocity (poiseuille: F = 2 nu v0 / d^2, thesis eq. 1.48;
+                  pipe: F = 4 nu v0 / R^2), wall speed (couette) or vortex amplitude (taylor_green) [m
+                  s-1]'
                 type: number
                 exclusiveMinimum: 0.0
                 maximum: 1000.0
@@ -534,7 +555,8 @@ properties:
                 minimum: 1.0
                 maximum: 20.0
               sound_speed_factor:
-                description: artificial sound speed c0 / v0 [-]
+                description: artificial sound speed c0 / reference speed (v0, or the steady centre-line
+                  velocity of an overridden body force) [-]
                 type: number
                 exclusiveMinimum: 0.0
                 maximum: 1000000.0
@@ -571,7 +593,8 @@ properties:
                 minimum: 1
                 maximum: 50
               walls:
-                description: no-slip walls at y = +-D/2; false = periodic in y too [-]
+                description: 'poiseuille: no-slip walls at y = +-D/2; false = periodic in y too (exact
+                  solution u = F t) [-]'
                 type: boolean
               artificial_viscosity:
                 description: Monaghan artificial viscosity alpha (thesis eq. 1.45; 0 = off) [-]
@@ -625,7 +648,8 @@ properties:
                 minimum: 0
                 maximum: 4294967295
               profile_bins:
-                description: bins of the velocity profile across y (null = particles across) [-]
+                description: bins of the velocity profile across y (or along r in the pipe; null = particles
+                  across, half of them in the pipe) [-]
                 type:
                 - integer
                 - 'null'
@@ -637,7 +661,8 @@ properties:
                 exclusiveMinimum: 0.0
                 maximum: 10.0
               speed_bound:
-                description: diverged when a particle speed exceeds this x v0 [-]
+                description: diverged when a particle speed exceeds this x the reference speed (see sound_speed_factor)
+                  [-]
                 type: number
                 minimum: 1.0
                 maximum: 1000000000.0
