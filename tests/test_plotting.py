@@ -108,3 +108,15 @@ def test_thesis_vs_ours_three_bars_per_cell(runs, tmp_path):
     assert len(comparison) == 2
     (ax,) = plotting.thesis_vs_ours(comparison).axes
     assert len(ax.patches) == 3 * 2
+
+
+def test_error_against_particles_draws_one_line_per_scene_and_kernel():
+    import pandas as pd
+
+    cases = pd.DataFrame({"scene": ["poiseuille", "poiseuille", "pipe", "pipe"],
+                          "kernel": ["quintic"] * 4, "diameter": [1e-3] * 4,
+                          "fluid_particles": [100, 400, 300, 2400], "status": ["completed"] * 4,
+                          "error_thesis_final": [0.02, 0.005, 0.03, 0.008]})
+    fig = plotting.error_vs_particles(cases)
+    labels = sorted(line.get_label() for line in fig.axes[0].lines)
+    assert labels == ["pipe, quintic", "poiseuille, quintic"]

@@ -194,6 +194,7 @@ def error_vs_particles(cases: pd.DataFrame, metric: str = "error_thesis_final",
     ``group`` value through its completed cases; diverged/failed cases are
     drawn as separate crosses/squares at their last error (or at the bottom)."""
     fig = None
+    cases = _by_scene(cases, group)
     for fig, ax, value, part in _facets(cases, facet):
         for name, series in part.groupby(group, sort=True) if group in part else [("", part)]:
             series = series.sort_values(x)
@@ -211,6 +212,16 @@ def error_vs_particles(cases: pd.DataFrame, metric: str = "error_thesis_final",
         ax.legend(fontsize=8)
     fig.axes[0].set_ylabel(f"{metric.replace('_', ' ')} [%]")
     return fig
+
+
+def _by_scene(table: pd.DataFrame, group: str) -> pd.DataFrame:
+    """With several scenes in one table, lines are per scene and ``group`` value, so
+    errors of different scenes are never joined into one line."""
+    if "scene" not in table or table["scene"].nunique() < 2 or group not in table:
+        return table
+    table = table.copy()
+    table[group] = table["scene"].astype(str) + ", " + table[group].astype(str)
+    return table
 
 
 def error_time_overlay(timeseries: pd.DataFrame, metric: str = "error_thesis",
