@@ -63,11 +63,11 @@ def load_params(path: str | None, assignments: list[str]) -> dict:
 
 
 def command_run(args) -> int:
-    from . import io, plan, run
+    from . import budget, io, plan, run
 
     try:
         params = load_params(args.params, args.set)
-        info = plan(params)
+        info = budget.check_memory(plan(params))
     except ParameterError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

@@ -155,6 +155,11 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        1.0, 1e9),
     _P("neighbour_skin", 0.5, "-", float, "Verlet-list skin / particle spacing", 0.0, 5.0),
     _P("threads", 1, "-", int, "threads for the particle loops", 1, 256, physics=False),
+    _P("max_memory_mb", None, "MB", float, "refuse the case before any work if its memory "
+       "estimate exceeds this (null = the memory available on this machine; see sph.budget)",
+       0.0, 1e12, exclusive_minimum=True, nullable=True, physics=False),
+    _P("max_steps", 100_000_000, "-", int, "refuse the case before any work if it needs more time "
+       "steps", 1, 1e9, physics=False),
 ]}
 
 

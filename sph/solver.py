@@ -7,7 +7,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import io, kernels, measure, scenes
+from . import budget, io, kernels, measure, scenes
 from .integrator import System, stable_time_step
 from .params import parameter_hash, validate
 
@@ -17,23 +17,27 @@ Progress = Callable[[float, float, int, int], None]  # (simulated t, t_end, step
 def plan(params: dict) -> dict:
     """Validated parameters plus the derived quantities, without simulating."""
     p = validate(params)
+    budget.check_lengths(p)
     g = scenes.resolve_geometry(p)
     kernel = kernels.get(p["kernel"])
     d = p["diameter"] / 2
     force = p["body_force"] if p["body_force"] is not None else 2 * p["viscosity"] * p["v0"] / d**2
     c0 = p["sound_speed_factor"] * p["v0"]
     dt_max = stable_time_step(g["h"], c0, p["v0"], force, p["viscosity"], p["dt_factor"])
+    budget.check_steps(params or {}, p, dt_max)  # refuses before the counts below overflow
     steps_per_output = max(1, math.ceil(p["output_interval"] / dt_max * (1 - 1e-12)))
     outputs = int(math.floor(p["t_end"] / p["output_interval"] * (1 + 1e-12)))
     fluid = g["particles_across"] * g["particles_along"]
     wall = 2 * g["wall_layers"] * g["particles_along"]
     neighbours_estimate = math.pi * (g["support_radius"] / g["dx"]) ** 2
-    return dict(params=p, **g, fluid_particles=fluid, wall_particles=wall, body_force=force,
+    info = dict(params=p, **g, fluid_particles=fluid, wall_particles=wall, body_force=force,
                 c0=c0, dt=p["output_interval"] / steps_per_output,
                 steps_per_output=steps_per_output, output_times=outputs,
                 steps=outputs * steps_per_output, reynolds=p["v0"] * p["diameter"] / p["viscosity"],
                 kernel_source=kernel.source,
                 estimated_pair_interactions=int(fluid * neighbours_estimate))
+    info["memory_bytes"] = budget.memory_bytes(info)
+    return info
 
 
 def build_system(info: dict) -> tuple[System, scenes.Scene]:

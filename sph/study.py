@@ -23,6 +23,7 @@ import pandas as pd
 import xarray as xr
 import yaml
 
+from sph import budget as sph_budget
 from sph import params as sph_params
 from sph.io import attribute
 
@@ -99,6 +100,9 @@ def config_schema() -> dict[str, Any]:
                         "additionalProperties": False},
             "thesis_reference": {"type": "string", "default": "config/thesis_reference.yaml",
                                  "description": "YAML file with the thesis's Tables 5 and 6"},
+            "max_memory_mb": {"type": ["number", "null"], "exclusiveMinimum": 0,
+                              "description": "memory per simulation job that cases are planned "
+                                             "for (absent: this machine's; see README)"},
         },
         "required": ["studies"],
         "additionalProperties": False,
@@ -172,7 +176,7 @@ def check_config(config: Mapping[str, Any], schema: Mapping[str, Any] | None = N
                 continue
             for name, case in expand_study(spec).items():
                 try:
-                    check_case(case)
+                    check_case(case, sph_budget.pipeline_limit_mb(config))
                 except sph_params.ParameterError as error:
                     key = (f"grid.{error.name}" if error.name in spec["grid"] else
                            f"fixed.{error.name}" if error.name in spec.get("fixed", {}) else
@@ -184,13 +188,14 @@ def check_config(config: Mapping[str, Any], schema: Mapping[str, Any] | None = N
         raise ConfigError("invalid pipeline config:\n  " + "\n  ".join(messages))
 
 
-def check_case(case: Mapping[str, Any]) -> dict[str, Any]:
+def check_case(case: Mapping[str, Any], max_memory_mb: float | None = None) -> dict[str, Any]:
     """Check one case as the solver will: sph.params.validate, then the
     solver's cheap planning step (sph.plan: e.g. a segment too short for the
-    kernel support), without simulating. Raises sph.params.ParameterError."""
+    kernel support), then its memory estimate against ``max_memory_mb`` (None:
+    this machine's memory; sph.budget), without simulating. Raises sph.params.ParameterError."""
     from sph import plan
 
-    return plan(dict(case))["params"]
+    return sph_budget.check_memory(plan(dict(case)), max_memory_mb)["params"]
 
 
 def estimated_work(case: Mapping[str, Any]) -> float:

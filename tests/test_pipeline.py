@@ -23,10 +23,13 @@ TINY = {
         # a time step 20 x the stable one: the solver reports "diverged" (exit 0)
         "unstable": {"grid": {"dt_factor": [20.0]},
                      "fixed": dict(SHORT, t_end=0.3, output_interval=0.05)},
-        # 1e11 particles: passes every check, the solver then fails hard (exit 1)
+        # 1e11 particles (~2e8 MB): accepted at planning because the config plans
+        # for jobs of 1e9 MB (max_memory_mb below, as for a big cluster), refused by the
+        # solver's own guard on this machine (exit 2, nothing allocated): a failed case
         "broken": {"grid": {"particles_across": [10000]},
                    "fixed": {"length_ratio": 1000, "t_end": 0.03, "output_interval": 0.01}},
-    }
+    },
+    "max_memory_mb": 1e9,
 }
 
 
@@ -139,7 +142,8 @@ def test_diverged_and_failed_cases_are_reported_not_fatal(tiny_run):
     unstable = pd.read_csv(results / "unstable" / "tables" / "cases.csv").iloc[0]
     assert unstable["status"] == "diverged" and unstable["divergence_reason"]
     broken = pd.read_csv(results / "broken" / "tables" / "cases.csv").iloc[0]
-    assert broken["status"] == "failed" and "exited with code 1" in broken["divergence_reason"]
+    assert broken["status"] == "failed" and "exited with code 2" in broken["divergence_reason"]
+    assert "particles fit in" in broken["divergence_reason"]
     tiny = pd.read_csv(results / "tiny" / "tables" / "cases.csv")
     assert list(tiny["status"]) == ["completed", "completed"]
     index = (results / "report" / "index.html").read_text()
@@ -221,6 +225,12 @@ BAD_CONFIGS = {
     "bad study name": (lambda c, s: c["studies"].update({"my study": s}), ["my study"]),
     "output interval past t_end": (lambda c, s: s["fixed"].update(output_interval=1.0),
                                    ["tiny", "fixed.output_interval", "1.0"]),
+    # planned for this machine (no max_memory_mb): 1e11 particles are refused by
+    # the memory guard, before any job and without allocating anything
+    "case too big for this machine": (
+        lambda c, s: (c.pop("max_memory_mb"),
+                      s["fixed"].update(particles_across=10000, length_ratio=1000)),
+        ["tiny", "fixed.particles_across", "10000", "particles fit in"]),
     "segment too short for the kernel": (
         lambda c, s: s["fixed"].update(particles_across=2, h_over_dx=4.0, length_ratio=1.0),
         ["tiny", "fixed.length_ratio", "1.0"]),

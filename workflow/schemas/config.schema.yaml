@@ -383,6 +383,31 @@ properties:
                   minimum: 0.0
                   maximum: 5.0
                 description: 'values to sweep: Verlet-list skin / particle spacing [-]'
+              max_memory_mb:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: refuse the case before any work if its memory estimate exceeds this (null
+                    = the memory available on this machine; see sph.budget) [MB]
+                  type:
+                  - number
+                  - 'null'
+                  exclusiveMinimum: 0.0
+                  maximum: 1000000000000.0
+                description: 'values to sweep: refuse the case before any work if its memory estimate
+                  exceeds this (null = the memory available on this machine; see sph.budget) [MB]'
+              max_steps:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: refuse the case before any work if it needs more time steps [-]
+                  type: integer
+                  minimum: 1
+                  maximum: 1000000000.0
+                description: 'values to sweep: refuse the case before any work if it needs more time steps
+                  [-]'
             additionalProperties: false
             minProperties: 1
           fixed:
@@ -580,6 +605,19 @@ properties:
                 type: number
                 minimum: 0.0
                 maximum: 5.0
+              max_memory_mb:
+                description: refuse the case before any work if its memory estimate exceeds this (null
+                  = the memory available on this machine; see sph.budget) [MB]
+                type:
+                - number
+                - 'null'
+                exclusiveMinimum: 0.0
+                maximum: 1000000000000.0
+              max_steps:
+                description: refuse the case before any work if it needs more time steps [-]
+                type: integer
+                minimum: 1
+                maximum: 1000000000.0
             additionalProperties: false
             default: {}
           description:
@@ -607,6 +645,12 @@ properties:
     type: string
     default: config/thesis_reference.yaml
     description: YAML file with the thesis's Tables 5 and 6
+  max_memory_mb:
+    type:
+    - number
+    - 'null'
+    exclusiveMinimum: 0
+    description: 'memory per simulation job that cases are planned for (absent: this machine''s; see README)'
 required:
 - studies
 additionalProperties: false

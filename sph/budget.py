@@ -1,0 +1,197 @@
+"""Is this case feasible here? Memory and step count, judged before anything is allocated.
+
+``sph.plan`` calls :func:`check_lengths` (before the geometry), :func:`check_steps`
+(once the stable time step is known) and :func:`memory_bytes`; ``python -m sph run``
+and the pipeline's config check call :func:`check_memory` on the plan. Every refusal
+is a :class:`sph.params.ParameterError` (exit 2 in the CLI, "invalid pipeline
+config" in Snakemake) that names the parameters driving the size and what would fit.
+
+Memory model, calibrated with the peak resident set (``/usr/bin/time -v`` of
+``python -m sph run`` with t_end = 2e-4 s, or ``ru_maxrss`` after the first neighbour
+build and force pass for the two largest) on a 2-core Debian 12 VM, quintic kernel;
+N = fluid + wall particles, E = fluid particles x pi (search radius / dx)^2, the
+neighbour-list entries; MB = 1e6 bytes::
+
+    case                                     N       E        peak       model
+    particles=2500                           3.0e3   6.6e4      289 MB     305 MB
+    particles=40000                          4.2e4   1.1e6      280 MB     380 MB
+    particles=160000                         1.6e5   4.2e6      446 MB     619 MB
+    particles=640000                         6.5e5   1.7e7     1062 MB    1574 MB
+    particles=2560000                        2.6e6   6.8e7     3515 MB    5390 MB
+    particles=2500  smoothing_length=1.73e-4 5.2e3   1.9e6      347 MB     416 MB
+    particles=6400  smoothing_length=1.73e-4 1.3e4   1.2e7      952 MB    1021 MB
+    particles=25600 smoothing_length=1.73e-4 5.2e4   1.9e8    11207 MB   11543 MB
+
+The peak is the neighbour-list build: the k-d tree's pair list (2 x int64 per pair),
+its filtered copy, the doubled source/target arrays, the lexsort order and the
+reordered copies come to ~50-58 bytes per entry (measured: 47-58), against the
+4 bytes per entry (int32) + 8 per particle (int64 row offsets) of the CSR list that
+stays. The model is above every measured peak (by 3-55 %), never below one.
+"""
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from .params import ParameterError
+
+BASE_BYTES = 300e6  # interpreter, numpy, scipy, numba (compiled kernels), xarray, netCDF4
+#: per particle (fluid and wall): ~15 float64 state arrays, the rebuild reference,
+#: the k-d tree, 8-byte CSR offsets; per fluid particle the two snapshots and
+#: their copy into the Dataset are in here too.
+BYTES_PER_PARTICLE = 400.0
+BYTES_PER_ENTRY = 60.0  # neighbour-list build transient per (directed) neighbour entry
+BYTES_PER_OUTPUT = 2000.0  # one measurement record (a dict of floats) ...
+BYTES_PER_OUTPUT_BIN = 32.0  # ... and its two profiles, kept and copied into the Dataset
+#: Lengths are squared (h^2/nu in the time step, 2 nu v0/d^2 in the body force); below
+#: this their squares leave the normal double range and the plan is meaningless.
+MIN_LENGTH = 1e-100  # m
+
+SIZE_PARAMETERS = "particles / particles_across / length_ratio"
+NEIGHBOUR_PARAMETERS = "h_over_dx / smoothing_length"
+STEP_PARAMETERS = (
+    "dt_factor / output_interval / t_end / diameter / smoothing_length (and particles / "
+    "particles_across through the spacing)")
+
+
+def check_lengths(p: dict[str, Any]) -> None:
+    """Refuse lengths whose squares underflow (before the geometry divides by them)."""
+    for name in ("diameter", "smoothing_length"):
+        value = p.get(name)
+        if value is not None and value < MIN_LENGTH:
+            raise ParameterError(name, value, f">= {MIN_LENGTH:g} m (below it h^2/nu and "
+                                 "2 nu v0/d^2 are not representable; the step count would "
+                                 "be beyond any max_steps)")
+
+
+def check_steps(params: dict[str, Any], p: dict[str, Any], dt_max: float) -> float:
+    """The step count in floating point (inf if the step underflows); refuse it if it
+    exceeds ``max_steps``. ``params`` are the given ones (to name what was set)."""
+    interval, t_end, limit = p["output_interval"], p["t_end"], p["max_steps"]
+    outputs = math.floor(t_end / interval * (1 + 1e-12))
+    per_output = max(1.0, math.ceil(interval / dt_max * (1 - 1e-12))) if dt_max > 0 and \
+        math.isfinite(interval / dt_max) else math.inf
+    steps = outputs * per_output
+    if steps <= limit:
+        return steps
+    if outputs > limit:
+        name, fits = "output_interval", f"output_interval >= {t_end / limit:.3g} s"
+    else:
+        name = _first_given(params, ("dt_factor", "output_interval", "t_end", "smoothing_length",
+                                     "diameter", "particles_across", "particles", "h_over_dx"),
+                            "dt_factor")
+        fits = (f"t_end <= {limit * interval / per_output:.3g} s at this step, or a time step "
+                f"{steps / limit:.3g} x larger" if math.isfinite(steps) else
+                "a time step that does not underflow")
+    raise ParameterError(name, params.get(name, p.get(name)),
+                         f"a case of at most max_steps = {limit:.3g} steps; this one needs "
+                         f"{steps:.3g} ({outputs:.3g} outputs x {per_output:.3g} steps of "
+                         f"dt <= {dt_max:.3g} s). The count is driven by {STEP_PARAMETERS} "
+                         f"(the stable step shrinks with the spacing and h); what fits: "
+                         f"{fits} (or raise max_steps, at most 1e9)")
+
+
+def memory_bytes(info: dict[str, Any]) -> float:
+    """Estimated peak resident memory of the run (bytes), from ``sph.plan``'s numbers."""
+    p = info["params"]
+    particles = float(info["fluid_particles"]) + float(info["wall_particles"])
+    entries = float(info["fluid_particles"]) * neighbours_per_particle(info)
+    bins = p["profile_bins"] or info["particles_across"]
+    outputs = float(info["output_times"])
+    return (BASE_BYTES + BYTES_PER_PARTICLE * particles + BYTES_PER_ENTRY * entries
+            + outputs * (BYTES_PER_OUTPUT + BYTES_PER_OUTPUT_BIN * bins))
+
+
+def neighbours_per_particle(info: dict[str, Any]) -> float:
+    """Neighbours within the search radius (support + Verlet skin) of a fluid particle."""
+    radius = info["support_radius"] / info["dx"] + info["params"]["neighbour_skin"]
+    return math.pi * radius**2
+
+
+def available_bytes() -> float:
+    """Memory this process may still use: MemAvailable from /proc/meminfo (fallback:
+    free pages from os.sysconf), capped by a cgroup v2 memory limit (a Slurm job's
+    or a container's) when there is one."""
+    available = math.inf
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                available = float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    if not math.isfinite(available):
+        try:
+            available = float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+        except (ValueError, OSError, AttributeError):
+            pass
+    return min(available, _cgroup_room())
+
+
+def _cgroup_room() -> float:
+    try:
+        lines = Path("/proc/self/cgroup").read_text().splitlines()
+        relative = next(line.split("::", 1)[1] for line in lines if line.startswith("0::"))
+        folder = Path("/sys/fs/cgroup") / relative.lstrip("/")
+        limit = (folder / "memory.max").read_text().strip()
+        if limit == "max":
+            return math.inf
+        return float(limit) - float((folder / "memory.current").read_text())
+    except (OSError, StopIteration, ValueError):
+        return math.inf
+
+
+def memory_limit_bytes(p: dict[str, Any], max_memory_mb: float | None = None) -> tuple[float, str]:
+    """(limit, where it comes from): ``max_memory_mb`` if given, else the case's
+    ``max_memory_mb`` parameter, else the memory available on this machine."""
+    if max_memory_mb is not None:
+        return float(max_memory_mb) * 1e6, f"the pipeline's max_memory_mb = {max_memory_mb:g}"
+    if p.get("max_memory_mb") is not None:
+        return float(p["max_memory_mb"]) * 1e6, f"max_memory_mb = {p['max_memory_mb']:g}"
+    available = available_bytes()
+    return available, f"the memory available here ({available / 1e6:.0f} MB; max_memory_mb null)"
+
+
+def check_memory(info: dict[str, Any], max_memory_mb: float | None = None) -> dict[str, Any]:
+    """Refuse the plan if its memory estimate exceeds the limit (see memory_limit_bytes).
+    Returns ``info`` unchanged."""
+    p = info["params"]
+    need = info["memory_bytes"]
+    limit, source = memory_limit_bytes(p, max_memory_mb)
+    if need <= limit:
+        return info
+    k = neighbours_per_particle(info)
+    per_particle = BYTES_PER_PARTICLE + BYTES_PER_ENTRY * k
+    fit = max(0.0, (limit - BASE_BYTES) / per_particle)
+    fits = (f"at most ~{fit:.3g} particles fit in {limit / 1e6:.0f} MB at ~{k:.0f} neighbours "
+            "each" if fit >= 100 else f"at ~{k:.3g} neighbours per particle no useful case fits "
+            f"in {limit / 1e6:.0f} MB (reduce {NEIGHBOUR_PARAMETERS})")
+    name = "particles_across" if p["particles_across"] is not None else "particles"
+    if k > 1000:  # a smoothing length of many spacings, rather than the count, is the cause
+        name = _first_given(p, ("smoothing_length", "h_over_dx"), name)
+    raise ParameterError(name, p[name],
+                         f"a case that fits in {source}: this one needs ~{need / 1e6:.3g} MB "
+                         f"({info['fluid_particles']:.3g} fluid + {info['wall_particles']:.3g} "
+                         f"wall particles, ~{k:.0f} neighbours each). The size is driven by "
+                         f"{SIZE_PARAMETERS} (particle count) and {NEIGHBOUR_PARAMETERS} "
+                         f"(neighbours per particle): {fits} (or raise max_memory_mb where "
+                         "more memory is there)")
+
+
+def pipeline_limit_mb(config: dict[str, Any]) -> float | None:
+    """The per-job memory limit the pipeline plans with: the config's top-level
+    ``max_memory_mb``, else the environment variable SPH_MAX_MEMORY_MB, else None
+    (= the memory available on the machine that checks the config)."""
+    value = config.get("max_memory_mb")
+    if value is None and os.environ.get("SPH_MAX_MEMORY_MB"):
+        try:
+            value = float(os.environ["SPH_MAX_MEMORY_MB"])
+        except ValueError:
+            raise ParameterError("SPH_MAX_MEMORY_MB", os.environ["SPH_MAX_MEMORY_MB"],
+                                 "a number of MB") from None
+    return None if value is None else float(value)
+
+
+def _first_given(params: dict[str, Any], names: tuple[str, ...], default: str) -> str:
+    return next((n for n in names if params.get(n) is not None), default)
