@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -54,7 +56,14 @@ def parse_assignments(items: list[str]) -> dict:
 def load_params(path: str | None, assignments: list[str]) -> dict:
     params = {}
     if path:
-        loaded = yaml.safe_load(Path(path).read_text()) or {}
+        try:
+            loaded = yaml.safe_load(Path(path).read_text()) or {}
+        except OSError as error:
+            raise ParameterError("--params", path, f"a readable YAML file ({error.strerror})"
+                                 ) from None
+        except yaml.YAMLError as error:
+            raise ParameterError("--params", path, f"valid YAML; {_yaml_problem(error)}"
+                                 ) from None
         if not isinstance(loaded, dict):
             raise ParameterError("--params", path, "a YAML mapping of parameter: value")
         params.update(loaded)
@@ -62,10 +71,36 @@ def load_params(path: str | None, assignments: list[str]) -> dict:
     return params
 
 
+def _yaml_problem(error: yaml.YAMLError) -> str:
+    mark = getattr(error, "problem_mark", None)
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+    return f"{getattr(error, 'problem', None) or 'syntax error'}{where}"
+
+
+class Interrupted(SystemExit):
+    """Raised by the SIGTERM/SIGINT handler: unwinds (running every cleanup) and
+    exits with 128 + the signal number, as a shell reports a signal."""
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(128 + signum)
+
+
+def _raise_interrupted(signum, frame):
+    # the first signal starts the orderly exit; more of them (Ctrl-C pressed again,
+    # a scheduler repeating SIGTERM) must not cut the cleanup short
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, signal.SIG_IGN)
+    raise Interrupted(signum)
+
+
 def command_run(args) -> int:
     from . import budget, io, plan, run
 
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, _raise_interrupted)
     try:
+        io.check_output_path(args.out)
         params = load_params(args.params, args.set)
         info = budget.check_memory(plan(params))
     except ParameterError as error:
@@ -123,7 +158,17 @@ def main(argv=None) -> int:
     bench_parser.set_defaults(handler=command_bench)
     args = parser.parse_args(argv)
     try:
-        return args.handler(args)
+        code = args.handler(args)
+        sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+        return code
+    except BrokenPipeError:  # `python -m sph params | head`: the reader left, not an error
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
+    except Interrupted as stop:
+        print(f"error: interrupted by {signal.Signals(stop.signum).name}; the output file "
+              "is either as it was before or complete, never partial", file=sys.stderr)
+        return stop.code
     except ParameterError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

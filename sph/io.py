@@ -1,16 +1,19 @@
 """The case Dataset (CF-style) and its atomic netCDF4 write."""
 from __future__ import annotations
 
+import contextlib
 import datetime
 import os
+import signal
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from . import __version__
-from .params import PARAMETERS
+from .params import PARAMETERS, ParameterError
 
 # name: (dims, units, long_name)
 VARIABLES = {
@@ -100,20 +103,88 @@ def to_dataset(records, snapshots, edges, wall_position, params, derived) -> xr.
     return ds
 
 
+def check_output_path(path) -> Path:
+    """Refuse (ParameterError naming --out) an output path that cannot be written,
+    before any work: a directory, a parent that is a file, or a folder that is not
+    writable. Creates nothing (write_dataset creates missing parent folders)."""
+    path = Path(path)
+    if path.is_dir():
+        raise ParameterError("--out", str(path), "a file path (this is a directory)")
+    parent = path.parent.absolute()
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ParameterError("--out", str(path), f"a path whose folders can be created "
+                             f"({parent} is not a directory)")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ParameterError("--out", str(path), f"a path in a writable folder ({parent} is "
+                             "not writable)")
+    return path
+
+
 def write_dataset(ds: xr.Dataset, path) -> Path:
-    """Write compressed netCDF4 under a temporary name, then rename over ``path``."""
+    """Write compressed netCDF4 under a temporary name, then rename over ``path``.
+
+    Whatever interrupts it (an error, or a SIGTERM/SIGINT whose handler raises),
+    ``path`` keeps its previous content and no temporary file is left: the steps
+    that create, rename and remove the temporary file run with those signals held
+    back until they are done. The file gets the mode the umask gives (mkstemp's is 0600).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     encoding = {name: {"zlib": True, "complevel": 4} for name in ds.data_vars}
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(handle)
+    temporary = None
     try:
+        with _signals_held():
+            handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp",
+                                                 dir=path.parent)
+            os.close(handle)
         ds.to_netcdf(temporary, engine="netcdf4", encoding=encoding)
-        os.replace(temporary, path)
+        os.chmod(temporary, 0o666 & ~_umask())
+        with _signals_held():
+            os.replace(temporary, path)
+            temporary = None
     except BaseException:
-        Path(temporary).unlink(missing_ok=True)
+        with _signals_held():
+            if temporary is not None:
+                Path(temporary).unlink(missing_ok=True)
         raise
     return path
+
+
+HELD_SIGNALS = (signal.SIGTERM, signal.SIGINT)
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """SIGTERM and SIGINT are recorded, not acted on, inside the block, then
+    delivered to the previous handlers once it is left (main thread only: elsewhere
+    Python runs no signal handlers and the block is a no-op)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending = []
+    previous = {sig: signal.signal(sig, lambda signum, frame: pending.append(signum))
+                for sig in HELD_SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, signal.SIG_DFL if handler is None else handler)
+        for signum in dict.fromkeys(pending):
+            signal.raise_signal(signum)
+
+
+def _umask() -> int:
+    try:  # Linux >= 4.7: read it without changing it
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def read_dataset(path) -> xr.Dataset:

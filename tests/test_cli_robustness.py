@@ -1,0 +1,187 @@
+"""Real signals to a real `python -m sph run`, output-path checks, file modes and exit
+codes: an interrupted run leaves the previous result and no temporary file behind."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import xarray as xr
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = ["--set", "particles_across=8", "--set", "length_ratio=0", "--set", "t_end=0.02",
+        "--set", "output_interval=0.01"]
+# ~ 3e5 steps of an 8-across case: tens of seconds, so a signal always lands mid-run
+LONG = ["--set", "particles_across=8", "--set", "length_ratio=0", "--set", "t_end=100",
+        "--set", "output_interval=1", "--progress-seconds", "0.2"]
+# Runs the CLI exactly as `python -m sph` does, with each netCDF variable's creation
+# slowed down and announced on stderr, so that a signal can be sent while the
+# temporary file is open and half written.
+SLOW_WRITE = """
+import sys, time
+import netCDF4
+original = netCDF4.Dataset.createVariable
+def slow(self, *args, **kwargs):
+    print("[test] writing a variable", file=sys.stderr, flush=True)
+    time.sleep(0.3)
+    return original(self, *args, **kwargs)
+netCDF4.Dataset.createVariable = slow
+from sph.cli import main
+sys.exit(main())
+"""
+
+
+def env():
+    return dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]))
+
+
+def cli(*args, **kwargs):
+    return subprocess.run([sys.executable, "-m", "sph", *args], capture_output=True, text=True,
+                          env=env(), timeout=300, **kwargs)
+
+
+def start(command):
+    return subprocess.Popen(command, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                            text=True, env=env())
+
+
+def wait_for(process, needle):
+    """Read stderr until a line contains ``needle``; returns all lines read."""
+    lines = []
+    for line in process.stderr:
+        lines.append(line)
+        if needle in line:
+            return lines
+    raise AssertionError("".join(lines))
+
+
+@pytest.fixture(scope="module")
+def previous(tmp_path_factory):
+    """A finished result file whose bytes the interrupted runs must leave alone."""
+    folder = tmp_path_factory.mktemp("previous")
+    out = folder / "case.nc"
+    result = cli("run", "--quiet", "--out", str(out), *TINY)
+    assert result.returncode == 0, result.stderr
+    return out
+
+
+def _fresh_copy(previous, tmp_path):
+    out = tmp_path / "case.nc"
+    out.write_bytes(previous.read_bytes())
+    return out
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_signal_during_the_run_keeps_the_previous_file(previous, tmp_path, sig):
+    out = _fresh_copy(previous, tmp_path)
+    before = out.read_bytes()
+    process = start([sys.executable, "-m", "sph", "run", "--out", str(out), *LONG])
+    wait_for(process, "ETA")  # stepping
+    process.send_signal(sig)
+    rest = process.communicate(timeout=60)[1]
+    assert process.returncode == 128 + sig, rest
+    assert f"interrupted by {signal.Signals(sig).name}" in rest and "Traceback" not in rest
+    assert out.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case.nc"]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_signal_during_the_netcdf_write_leaves_no_temporary_file(previous, tmp_path, sig):
+    out = _fresh_copy(previous, tmp_path)
+    before = out.read_bytes()
+    process = start([sys.executable, "-c", SLOW_WRITE, "run", "--quiet", "--out", str(out),
+                     *TINY])
+    wait_for(process, "[test] writing a variable")
+    wait_for(process, "[test] writing a variable")  # the temporary file is half written
+    assert [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+    process.send_signal(sig)
+    rest = process.communicate(timeout=60)[1]
+    assert process.returncode == 128 + sig, rest
+    assert out.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case.nc"]
+
+
+def test_signals_sent_again_and_again_leave_no_temporary_file(previous, tmp_path):
+    """SIGTERM every 20 ms from the moment the write starts: whichever step it lands in
+    (creating, writing, renaming or removing the temporary file), nothing is left over."""
+    out = _fresh_copy(previous, tmp_path)
+    process = start([sys.executable, "-c", SLOW_WRITE, "run", "--quiet", "--out", str(out),
+                     *TINY])
+    wait_for(process, "[test] writing a variable")
+    while process.poll() is None:
+        process.send_signal(signal.SIGTERM)
+        time.sleep(0.02)
+    process.communicate(timeout=60)
+    assert process.returncode == 143
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case.nc"]
+    xr.open_dataset(out, engine="netcdf4").close()  # the old or the new file, whole
+
+
+def test_result_file_gets_the_mode_the_umask_gives(tmp_path):
+    out = tmp_path / "case.nc"
+    result = subprocess.run(["/bin/sh", "-c", f'umask 022 && exec "{sys.executable}" -m sph '
+                             f'run --quiet --out "{out}" ' + " ".join(TINY)],
+                            capture_output=True, text=True, env=env(), timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert out.stat().st_mode & 0o777 == 0o644
+
+
+@pytest.mark.parametrize("where,hint", [
+    (lambda tmp: tmp, "this is a directory"),
+    (lambda tmp: tmp / "file" / "case.nc", "is not a directory"),
+    (lambda tmp: tmp / "locked" / "deeper" / "case.nc", "not writable"),
+])
+def test_unusable_output_path_is_refused_before_the_run(tmp_path, where, hint):
+    (tmp_path / "file").write_text("a file, not a folder")
+    (tmp_path / "locked").mkdir(mode=0o500)
+    if os.geteuid() == 0 and hint == "not writable":
+        pytest.skip("root writes anywhere")
+    start_time = time.monotonic()
+    result = cli("run", "--out", str(where(tmp_path)), "--set", "t_end=100")  # a long case
+    assert result.returncode == 2, result.stderr
+    assert "parameter '--out'" in result.stderr and hint in result.stderr
+    assert "[sph] poiseuille" not in result.stderr  # refused before planning
+    assert time.monotonic() - start_time < 60
+    assert not (tmp_path / "locked" / "deeper").exists()
+
+
+def test_missing_and_broken_params_files_are_exit_2(tmp_path):
+    missing = cli("run", "--out", str(tmp_path / "a.nc"), "--params", str(tmp_path / "no.yaml"))
+    assert missing.returncode == 2 and "parameter '--params'" in missing.stderr
+    assert "No such file" in missing.stderr and "Traceback" not in missing.stderr
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("kernel: quintic\nparticles: [1, 2\n")
+    result = cli("run", "--out", str(tmp_path / "a.nc"), "--params", str(broken))
+    assert result.returncode == 2 and "valid YAML" in result.stderr and "line" in result.stderr
+    assert "Traceback" not in result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["broken.yaml"]
+
+
+def test_params_into_a_closed_pipe_is_not_a_traceback():
+    result = subprocess.run(f'"{sys.executable}" -m sph params | head -1', shell=True,
+                            capture_output=True, text=True, env=env(), timeout=60)
+    assert result.stdout.startswith("name") and result.stdout.count("\n") == 1
+    assert "Traceback" not in result.stderr and "BrokenPipe" not in result.stderr
+
+
+def test_resources_command_line_parses_like_run_set():
+    result = subprocess.run([sys.executable, "-m", "sph.resources", "diameter=1e-3",
+                             "particles=900"], capture_output=True, text=True, env=env(),
+                            timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert "mem_mb:" in result.stdout and "runtime:" in result.stdout
+    bad = subprocess.run([sys.executable, "-m", "sph.resources", "diameter=wide"],
+                         capture_output=True, text=True, env=env(), timeout=60)
+    assert bad.returncode == 2 and "parameter 'diameter'" in bad.stderr
+    assert "Traceback" not in bad.stderr
+
+
+def test_t_end_not_a_multiple_of_output_interval_is_refused(tmp_path):
+    result = cli("run", "--out", str(tmp_path / "a.nc"), "--set", "t_end=0.605")
+    assert result.returncode == 2
+    assert "parameter 't_end'" in result.stderr and "output_interval" in result.stderr
+    assert "0.6 or 0.61" in result.stderr
+    assert list(tmp_path.iterdir()) == []
