@@ -181,6 +181,14 @@ def validate(params: dict[str, Any] | None) -> dict[str, Any]:
     if checked["output_interval"] > checked["t_end"]:
         raise ParameterError("output_interval", checked["output_interval"],
                              f"a number <= t_end ({checked['t_end']:g} s)")
+    outputs = checked["t_end"] / checked["output_interval"]
+    if abs(outputs - round(outputs)) > 1e-9 * outputs:  # refused, not silently cut short
+        low, high = math.floor(outputs), math.ceil(outputs)
+        raise ParameterError("t_end", checked["t_end"], "a whole multiple of output_interval "
+                             f"({checked['output_interval']:g} s), e.g. "
+                             f"{low * checked['output_interval']:.10g} or "
+                             f"{high * checked['output_interval']:.10g} s (or change "
+                             "output_interval)")
     if checked["length_ratio"] == 0 and checked["particles_across"] is None:
         raise ParameterError("length_ratio", 0.0, "> 0 when particles is given; the shortest "
                              "segment (length_ratio 0) needs particles_across")

@@ -96,7 +96,13 @@ def explain_resources(params: dict[str, Any], attempt: int = 1, *,
 if __name__ == "__main__":  # python -m sph.resources key=value ...
     import sys
 
-    import yaml
+    from sph.cli import parse_assignments
+    from sph.params import ParameterError
 
-    given = dict(arg.split("=", 1) for arg in sys.argv[1:])
-    print(explain_resources({k: yaml.safe_load(v) for k, v in given.items()}))
+    try:  # the same parsing as `python -m sph run --set`
+        estimate = explain_resources(parse_assignments(sys.argv[1:]))
+    except ParameterError as error:
+        print(f"error: {error}", file=sys.stderr)
+        sys.exit(2)
+    print("\n".join(f"{key}: {value:.4g}" if isinstance(value, float) else f"{key}: {value}"
+                     for key, value in estimate.items()))
