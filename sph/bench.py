@@ -13,7 +13,7 @@ from .solver import build_system, plan
 REFERENCE = dict(kernel="quintic", particles_across=80, length_ratio=1, t_end=0.6)
 
 
-def benchmark(threads: int = 1, repeats: int = 5, steps: int = 400) -> dict:
+def benchmark(threads: int = 1, repeats: int = 5, steps: int = 200) -> dict:
     import numba
 
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
