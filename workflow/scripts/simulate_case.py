@@ -22,6 +22,7 @@ except ImportError:
 
 import yaml
 
+from sph.io import write_dataset  # atomic: a killed job leaves no half marker
 from sph.study import failed_case_dataset
 
 smk = snakemake  # noqa: F821 - injected by Snakemake
@@ -51,7 +52,7 @@ if completed.returncode != 0 or not out.exists():
     errors = [line for line in lines if line.startswith("error:")]
     reason = errors[-1] if errors else " | ".join(lines[-3:])
     message = f"sph run exited with code {completed.returncode}: {reason} (log: {log})"
-    failed_case_dataset(params, message, completed.returncode, seconds).to_netcdf(out)
+    write_dataset(failed_case_dataset(params, message, completed.returncode, seconds), out)
     with log.open("a") as stream:
         print(f"[pipeline] case FAILED (exit {completed.returncode}); wrote a failure "
               f"marker {out} with status 'failed'", file=stream)
