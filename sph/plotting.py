@@ -1,7 +1,7 @@
 """Figures of one case and of a study. Every function returns a matplotlib
 Figure and draws nothing else; the notebooks only call these.
 
-Case figures take a case Dataset (see INTERFACE.md); study figures take the
+Case figures take a case Dataset (see README, Output); study figures take the
 tables written by :mod:`sph.study` (pandas DataFrames).
 """
 from __future__ import annotations

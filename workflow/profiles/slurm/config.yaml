@@ -15,6 +15,8 @@
 #   sph.resources.estimate_resources (they grow with particles and steps, and
 #   double on the retry); cpus-per-task = the study's `threads` option.
 # * the other rules: set-resources below (a rule absent from the run is ignored).
+# * cases are planned (and refused by the config check) for max_memory_mb per job:
+#   give it with `--config max_memory_mb=64000` or in the config (see README).
 # This profile deliberately sets no `default-resources`, so that a site profile's
 # (`--profile mysite`) or the command line's default-resources (partition,
 # account, ...) still apply: a workflow profile replaces, key by key, the same
