@@ -174,6 +174,14 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        1.0, 1e9),
     _P("neighbour_skin", 0.5, "-", float, "Verlet-list skin / particle spacing", 0.0, 5.0),
     _P("threads", 1, "-", int, "threads for the particle loops", 1, 256, physics=False),
+    _P("max_memory_mb", None, "MB", float, "refuse the case before any work if its memory "
+       "estimate exceeds this (null = the memory available on this machine; see sph.budget)",
+       0.0, 1e12, exclusive_minimum=True, nullable=True, physics=False),
+    _P("max_steps", 100_000_000, "-", int, "refuse the case before any work if it needs more time "
+       "steps", 1, 1e9, physics=False),
+    _P("max_cpu_hours", 1000.0, "h", float, "refuse a case whose estimated single-thread time "
+       "(pair interactions x steps at 1e8 per second) exceeds this", 0.0, 1e9,
+       exclusive_minimum=True, physics=False),
 ]}
 
 
@@ -195,6 +203,14 @@ def validate(params: dict[str, Any] | None) -> dict[str, Any]:
     if checked["output_interval"] > checked["t_end"]:
         raise ParameterError("output_interval", checked["output_interval"],
                              f"a number <= t_end ({checked['t_end']:g} s)")
+    outputs = checked["t_end"] / checked["output_interval"]
+    if abs(outputs - round(outputs)) > 1e-9 * outputs:  # refused, not silently cut short
+        low, high = math.floor(outputs), math.ceil(outputs)
+        raise ParameterError("t_end", checked["t_end"], "a whole multiple of output_interval "
+                             f"({checked['output_interval']:g} s), e.g. "
+                             f"{low * checked['output_interval']:.10g} or "
+                             f"{high * checked['output_interval']:.10g} s (or change "
+                             "output_interval)")
     if checked["length_ratio"] == 0 and checked["particles_across"] is None:
         raise ParameterError("length_ratio", 0.0, "> 0 when particles is given; the shortest "
                              "segment (length_ratio 0) needs particles_across")

@@ -12,7 +12,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import equations, io, kernels, measure, scenes
+from . import budget, equations, io, kernels, measure, scenes
 from .equations import density_from_pressure
 from .integrator import System, stable_time_step
 from .params import parameter_hash, validate
@@ -23,6 +23,7 @@ Progress = Callable[[float, float, int, int], None]  # (simulated t, t_end, step
 def plan(params: dict) -> dict:
     """Validated parameters plus the derived quantities, without simulating."""
     p = validate(params)
+    budget.check_lengths(p)
     g = scenes.geometry(p)
     kernel = kernels.get(p["kernel"])
     force = max(abs(f) for f in g["body_force"])
@@ -30,14 +31,18 @@ def plan(params: dict) -> dict:
     c0 = p["sound_speed_factor"] * v_ref
     dt_factor = p["dt_factor"] if p["dt_factor"] is not None else kernel.dt_factor
     dt_max = stable_time_step(g["h"], c0, v_ref, force, p["viscosity"], dt_factor)
+    budget.check_steps(params or {}, p, dt_max)  # refuses before the counts below overflow
     steps_per_output = max(1, math.ceil(p["output_interval"] / dt_max * (1 - 1e-12)))
     outputs = int(math.floor(p["t_end"] / p["output_interval"] * (1 + 1e-12)))
     fluid, wall = g["fluid_particles"], g["wall_particles"]
-    return dict(params=p, **g, c0=c0, dt_factor=dt_factor, dt=p["output_interval"] / steps_per_output,
-                steps_per_output=steps_per_output, output_times=outputs,
-                steps=outputs * steps_per_output,
+    info = dict(params=p, **g, c0=c0, dt_factor=dt_factor,
+                dt=p["output_interval"] / steps_per_output, steps_per_output=steps_per_output,
+                output_times=outputs, steps=outputs * steps_per_output,
                 reynolds=v_ref * p["diameter"] / p["viscosity"], kernel_source=kernel.source,
                 estimated_pair_interactions=int(fluid * g["neighbours_estimate"]))
+    info["memory_bytes"] = budget.memory_bytes(info)
+    info["estimated_cpu_hours"] = budget.cpu_hours(info)
+    return info
 
 
 def build_system(info: dict) -> tuple[System, scenes.Scene]:

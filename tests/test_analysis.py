@@ -225,7 +225,10 @@ def test_extended_config_wiring():
     cases = study.expand_config(config)
     studies = config["studies"]
     assert all(spec.get("analysis") in study.ANALYSES for spec in studies.values())
-    assert study.analysis_studies(studies, "tradeoff") == ["tradeoff"]
+    assert study.analysis_studies(studies, "tradeoff") == ["tradeoff", "tradeoff_pipe",
+                                                           "tradeoff_couette"]
+    assert study.analysis_studies(studies, "scenes") == ["channel_pipe"]
+    assert set(studies["channel_pipe"]["grid"]["scene"]) == {"poiseuille", "pipe"}
     axes = study.stability_axes(studies)
     assert set(axes) == set(study.analysis_studies(studies, "stability")) and len(axes) >= 5
     assert axes["extremes_re"] == "reynolds" and axes["extremes_dt"] == "dt_factor"

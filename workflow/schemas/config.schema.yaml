@@ -441,6 +441,43 @@ properties:
                   minimum: 0.0
                   maximum: 5.0
                 description: 'values to sweep: Verlet-list skin / particle spacing [-]'
+              max_memory_mb:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: refuse the case before any work if its memory estimate exceeds this (null
+                    = the memory available on this machine; see sph.budget) [MB]
+                  type:
+                  - number
+                  - 'null'
+                  exclusiveMinimum: 0.0
+                  maximum: 1000000000000.0
+                description: 'values to sweep: refuse the case before any work if its memory estimate
+                  exceeds this (null = the memory available on this machine; see sph.budget) [MB]'
+              max_steps:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: refuse the case before any work if it needs more time steps [-]
+                  type: integer
+                  minimum: 1
+                  maximum: 1000000000.0
+                description: 'values to sweep: refuse the case before any work if it needs more time steps
+                  [-]'
+              max_cpu_hours:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: refuse a case whose estimated single-thread time (pair interactions x steps
+                    at 1e8 per second) exceeds this [h]
+                  type: number
+                  exclusiveMinimum: 0.0
+                  maximum: 1000000000.0
+                description: 'values to sweep: refuse a case whose estimated single-thread time (pair
+                  interactions x steps at 1e8 per second) exceeds this [h]'
             additionalProperties: false
             minProperties: 1
           fixed:
@@ -671,6 +708,25 @@ properties:
                 type: number
                 minimum: 0.0
                 maximum: 5.0
+              max_memory_mb:
+                description: refuse the case before any work if its memory estimate exceeds this (null
+                  = the memory available on this machine; see sph.budget) [MB]
+                type:
+                - number
+                - 'null'
+                exclusiveMinimum: 0.0
+                maximum: 1000000000000.0
+              max_steps:
+                description: refuse the case before any work if it needs more time steps [-]
+                type: integer
+                minimum: 1
+                maximum: 1000000000.0
+              max_cpu_hours:
+                description: refuse a case whose estimated single-thread time (pair interactions x steps
+                  at 1e8 per second) exceeds this [h]
+                type: number
+                exclusiveMinimum: 0.0
+                maximum: 1000000000.0
             additionalProperties: false
             default: {}
           description:
@@ -709,6 +765,12 @@ properties:
     type: string
     default: config/thesis_reference.yaml
     description: YAML file with the thesis's Tables 5 and 6
+  max_memory_mb:
+    type:
+    - number
+    - 'null'
+    exclusiveMinimum: 0
+    description: 'memory per simulation job that cases are planned for (absent: this machine''s; see README)'
 required:
 - studies
 additionalProperties: false
