@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from . import equations, neighbours
+from . import equations, neighbours, regularisation
 
 WALL_BETA_MAX = 1e3  # the lattice keeps d_a >= dx/2, so the exact extrapolation is never clamped
 
@@ -55,6 +55,10 @@ class System:
     wall_model: int  # equations.MIRROR, LINEAR or QUADRATIC
     skin: float  # m
     corrected: bool  # Laplacian correction of the viscous term
+    shift_coefficient: float = 0.0  # A of the shifting diffusivity D = A h U dt (0 = off)
+    shift_speed: float = 0.0  # U, the reference speed of the shifting diffusivity
+    delta: float = 0.0  # density diffusion coefficient (continuity density; 0 = off)
+    dx: float = 0.0  # mean particle spacing, m
     nlist: neighbours.NeighbourList | None = None
     rebuilds: int = 0
     mass_iterations: int = 0  # of the consistent-mass start (0 = masses as built)
@@ -74,6 +78,9 @@ class System:
         self.p_over_rho2 = np.zeros(n)
         self.periods = tuple(float(x) for x in self.periods)
         self.force = tuple(float(x) for x in self.force)
+        self.shift = np.zeros((self.n_fluid, dim))
+        self.shift_du = np.zeros((self.n_fluid, dim))
+        self.shift_drho = np.zeros(self.n_fluid)
 
     @property
     def n_total(self) -> int:
@@ -131,13 +138,39 @@ class System:
                                      self.periods, self.nlist.reference)
         if moved >= 0.5 * self.skin:
             self.update_neighbours()
+        if self.shift_coefficient > 0.0:
+            self.shift_particles(dt)
         if not self.summation:
             nl = self.nlist
             equations.continuity_rate(self.pos, self.vel, n, nl.offsets, nl.neighbours,
                                       self.mass, self.wall_velocity, *self._common(), self.drho)
+            if self.delta > 0.0:
+                regularisation.density_diffusion(self.pos, self.rho, self.mass, n, nl.offsets,
+                                                 nl.neighbours, *self._common(), self.delta,
+                                                 self.c0, self.drho)
+                self.calls["density_diffusion"] += 1
             self.rho[:n] += dt * self.drho[:n]
         self.compute_forces()
         equations.kick(self.vel, self.acc, n, 0.5 * dt)
+
+    def shift_particles(self, dt):
+        """delta-plus shifting with D = A h U dt and the Taylor correction of the velocity
+        (and of a continuity density); see sph.regularisation."""
+        n, nl = self.n_fluid, self.nlist
+        coefficient = self.shift_coefficient * self.h * self.shift_speed * dt
+        w_dx = regularisation.kernel_at_spacing(self, self.dx)
+        regularisation.shift_displacement(
+            self.pos, self.vforce, self.rho, self.mass, n, nl.offsets, nl.neighbours,
+            self.wall_normal, self.wall_distance, *self._common(), coefficient, True, w_dx,
+            0.05 * self.dx, 0.0, True, self.shift, self.shift_du, self.shift_drho)
+        self.vel[:n] += self.shift_du
+        self.vforce[:n] += self.shift_du
+        if not self.summation:
+            self.rho[:n] += self.shift_drho
+        moved = regularisation.apply_shift(self.pos, self.shift, n, self.periods, nl.reference)
+        self.calls["shift"] += 1
+        if moved >= 0.5 * self.skin:
+            self.update_neighbours()
 
     def health(self):
         return equations.health(self.vel, self.rho, self.pos, self.n_fluid, self.rho0)

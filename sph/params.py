@@ -122,8 +122,10 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
     _P("gamma", 7.0, "-", float, "Tait exponent", 1.0, 20.0),
     _P("sound_speed_factor", 10.0, "-", float, "artificial sound speed c0 / v0", 0.0, 1e6,
        exclusive_minimum=True),
-    _P("density_method", "summation", "-", str, "density from kernel summation or the "
-       "continuity equation", choices=("summation", "continuity")),
+    _P("density_method", "auto", "-", str, "density from kernel summation or the "
+       "continuity equation; auto = continuity for scene taylor_green (it starts from the "
+       "vortex's pressure and, with density diffusion and shifting, stays accurate at Re 100; "
+       "README), summation otherwise", choices=("auto", "summation", "continuity")),
     _P("eta2", 1e-4, "-", float, "Morris viscosity regularisation eta^2 / h^2 "
        "(Morris 1997 used 0.01; see README for its measured effect)", 0.0, 1.0,
        exclusive_minimum=True),
@@ -149,6 +151,24 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        "until the initial summation density is rho0 at every particle (no start-up pressure "
        "on rings, near curved walls or in disorder); lattice = rho0 x the particle's volume "
        "on the ideal lattice", choices=("consistent", "lattice")),
+    _P("shifting", "auto", "-", str, "particle shifting during the run (delta-plus shifting, "
+       "Sun et al. 2017, with the Taylor correction of Lind et al. 2012; see "
+       "sph.regularisation): auto = on for a disordered layout (random, jitter > 0) or "
+       "scene taylor_green, off on a lattice in the channels",
+       choices=("auto", "none", "on")),
+    _P("shifting_coefficient", 16.0, "-", float, "A of the shifting diffusivity D = A h U dt "
+       "(U = reference speed; Sun et al. 2017's CFL Ma (2h)^2 is A = 4; 16 measured best for "
+       "Taylor-Green at Re 100: 1.4 % L2 against 8 % at 4 by t v0/L = 0.2)", 0.0, 1000.0,
+       exclusive_minimum=True),
+    _P("density_diffusion", None, "-", float, "delta of the density diffusion term "
+       "(Molteni & Colagrossi 2009) with continuity density (null = 0.1 with continuity "
+       "density, 0 with summation, where it has no meaning)", 0.0, 1.0, nullable=True),
+    _P("relaxation", "auto", "-", str, "settle the fluid particles before t = 0 by shifting "
+       "along the concentration gradient, walls fixed (then the consistent masses): auto = on "
+       "for a random layout or jitter > 0", choices=("auto", "none", "on")),
+    _P("relaxation_iterations", 500, "-", int, "most relaxation iterations (each costs about "
+       "one density pass; stops earlier once the kernel sum is within 1 % of the lattice's)",
+       1, 100_000),
     _P("layout", "lattice", "-", str, "initial particle layout (lattice = isotropic; the "
        "others are the thesis's)", choices=LAYOUTS),
     _P("jitter", 0.0, "-", float, "random displacement of each initial fluid particle, "

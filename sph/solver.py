@@ -12,7 +12,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import equations, io, kernels, measure, scenes
+from . import equations, io, kernels, measure, regularisation, scenes
 from .equations import density_from_pressure
 from .integrator import System, stable_time_step
 from .params import parameter_hash, validate
@@ -33,11 +33,32 @@ def plan(params: dict) -> dict:
     steps_per_output = max(1, math.ceil(p["output_interval"] / dt_max * (1 - 1e-12)))
     outputs = int(math.floor(p["t_end"] / p["output_interval"] * (1 + 1e-12)))
     fluid, wall = g["fluid_particles"], g["wall_particles"]
-    return dict(params=p, **g, c0=c0, dt_factor=dt_factor, dt=p["output_interval"] / steps_per_output,
+    reynolds = v_ref * p["diameter"] / p["viscosity"]
+    density_method = p["density_method"]
+    if density_method == "auto":
+        density_method = "continuity" if p["scene"] == "taylor_green" else "summation"
+    return dict(**remedies(p, reynolds, density_method), density_method=density_method, params=p, **g, c0=c0, dt_factor=dt_factor, dt=p["output_interval"] / steps_per_output,
                 steps_per_output=steps_per_output, output_times=outputs,
                 steps=outputs * steps_per_output,
-                reynolds=v_ref * p["diameter"] / p["viscosity"], kernel_source=kernel.source,
+                reynolds=reynolds, kernel_source=kernel.source,
                 estimated_pair_interactions=int(fluid * g["neighbours_estimate"]))
+
+
+def remedies(p: dict, reynolds: float, density_method: str) -> dict:
+    """What the auto settings of shifting, density diffusion and relaxation resolve to."""
+    disordered = p["layout"] == "random" or p["jitter"] > 0
+    # auto shifting where particles leave their lattice: a disordered start or the
+    # vortex. Not in the channel at Re 100 on a lattice: there the rows slide past each
+    # other and shifting raised the error from 3.6 % to 10 % (20 across, README)
+    shifting = p["shifting"] == "on" or (p["shifting"] == "auto" and (
+        disordered or p["scene"] == "taylor_green"))
+    continuity = density_method == "continuity"
+    delta = p["density_diffusion"]
+    if delta is None:
+        delta = 0.1 if continuity else 0.0
+    relaxation = p["relaxation"] == "on" or (p["relaxation"] == "auto" and disordered)
+    return dict(shifting_on=shifting, density_diffusion_delta=delta if continuity else 0.0,
+                relaxation_on=relaxation)
 
 
 def build_system(info: dict) -> tuple[System, scenes.Scene]:
@@ -68,10 +89,40 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         sigma=kernel.sigma[dim], support=kernel.support, nu=p["viscosity"],
         eta2=p["eta2"] * h**2, force=scene.body_force, rho0=p["density"], c0=info["c0"],
         gamma=p["gamma"], tait=tait, alpha=p["artificial_viscosity"],
-        summation=p["density_method"] == "summation",
+        summation=info["density_method"] == "summation",
         wall_model=equations.WALL_MODELS[p["wall_velocity"]],
-        skin=p["neighbour_skin"] * scene.sizes["dx"], corrected=p["laplacian_correction"])
+        skin=p["neighbour_skin"] * scene.sizes["dx"], corrected=p["laplacian_correction"],
+        shift_coefficient=p["shifting_coefficient"] if info["shifting_on"] else 0.0,
+        shift_speed=scene.reference_speed, delta=info["density_diffusion_delta"],
+        dx=scene.sizes["dx"])
     return system, scene
+
+
+RELAXATION_TOLERANCE = 0.01  # max |C / C_lattice - 1| at which the relaxation stops
+
+
+def relax(system: System, scene: scenes.Scene, p: dict, info: dict) -> dict:
+    """The relaxation stage before t = 0 (sph.regularisation.relax), then the scene's
+    initial velocity and pressure at the settled positions. Returns what to record."""
+    if not info["relaxation_on"]:
+        return dict(relaxation="none", relaxation_iterations=0,
+                    relaxation_initial_residual=math.nan, relaxation_residual=math.nan,
+                    relaxation_seconds=0.0)
+    started = clock.perf_counter()
+    system.update_neighbours()
+    used, first, residual = regularisation.relax(system, scene.sizes["dx"],
+                                                 p["relaxation_iterations"], RELAXATION_TOLERANCE)
+    n = system.n_fluid
+    if scene.initial_fields is not None:
+        velocity, pressure = scene.initial_fields(system.pos[:n])
+        system.vel[:n] = velocity
+        system.vforce[:n] = velocity
+        system.rho[:n] = [density_from_pressure(x, system.rho0, system.c0, system.gamma,
+                                                system.tait) for x in pressure]
+    return dict(relaxation="shifting along the concentration gradient, walls fixed "
+                "(sph.regularisation.relax)", relaxation_iterations=used,
+                relaxation_initial_residual=first, relaxation_residual=residual,
+                relaxation_seconds=clock.perf_counter() - started)
 
 
 def start(system: System, scene_density: bool = False, consistent_mass: bool = False) -> None:
@@ -104,6 +155,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
     numba.set_num_threads(min(p["threads"], numba.config.NUMBA_NUM_THREADS))
     started = clock.perf_counter()
     system, scene = build_system(info)
+    relaxed = relax(system, scene, p, info)
     start(system, scene_density=scene.initial_pressure is not None,
           consistent_mass=p["particle_mass"] == "consistent")
     interactions = system.interactions()
@@ -143,9 +195,11 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         divergence_time=failed_at, divergence_step=failed_step,
         exact_solution=scene.exact_source if scene.exact_velocity else "",
         no_exact_reason=scene.no_exact_reason,
+        **relaxed, shifting="delta-plus (Sun et al. 2017) with Taylor correction"
+        if info["shifting_on"] else "none", density_diffusion=info["density_diffusion_delta"],
         wall_seconds=clock.perf_counter() - started, params_hash=parameter_hash(p))
     sizes = scene.sizes
-    resolved = dict(p, particles=p["particles"] or system.n_fluid,
+    resolved = dict(p, density_method=info["density_method"], particles=p["particles"] or system.n_fluid,
                     particles_across=sizes["particles_across"],
                     h_over_dx=sizes["h"] / sizes["dx"], smoothing_length=sizes["h"],
                     body_force=scene.body_force[0], dt_factor=info["dt_factor"],

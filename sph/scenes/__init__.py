@@ -51,6 +51,8 @@ class Scene:
     wall_axis: np.ndarray | None = None  # (n_wall, dim) along which a curved wall is flat
     initial_velocity: np.ndarray | None = None  # (n, dim); None = at rest
     initial_pressure: np.ndarray | None = None  # (n,); None = zero
+    # (n, dim) positions -> (velocity, pressure) there, to start again after a relaxation
+    initial_fields: Callable | None = None
     no_exact_reason: str = ""
     extra_measures: Callable | None = None  # (pos, vel, mass, t) -> {name: float}
     extra_variables: dict = field(default_factory=dict)  # name -> (units, long_name)

@@ -15,12 +15,20 @@ from ..params import ParameterError
 from . import Scene, layout
 
 EXACT_SOURCE = "Taylor & Green 1937 (2D decaying vortex)"
+H_OVER_DX = {"quintic": 1.3, "gaussian": 1.3, "quadratic": 1.95, "cubic": 1.95,
+             "wendland": 1.95}  # support radius 3.9 dx for every kernel
 
 
 def geometry(p: dict) -> dict:
     if p["body_force"] not in (None, 0.0):
         raise ParameterError("body_force", p["body_force"], "null or 0 for scene taylor_green")
-    g = layout.spacing(dict(p, length_ratio=1.0), p["diameter"])
+    wide = dict(p, length_ratio=1.0)
+    if p["h_over_dx"] is None and p["smoothing_length"] is None:
+        # the vortex's pressure gradient needs a wider support than the channel's shear
+        # flow: at 0.8 dx (the quintic default) it turns unstable within t v0/L = 0.1,
+        # at 1.3 dx it stays accurate (README, Taylor-Green)
+        wide["h_over_dx"] = H_OVER_DX.get(p["kernel"])
+    g = layout.spacing(wide, p["diameter"])
     across, dx = g["particles_across"], g["dx"]
     shortest = int(2 * layout.search_radius(p, g) / dx) + 1
     if across < shortest:
@@ -68,6 +76,8 @@ def build(p: dict) -> Scene:
         sizes={key: g[key] for key in ("dx", "h", "support_radius", "particles_across",
                                        "particles_along", "segment_length", "wall_layers")},
         initial_velocity=start,
+        initial_fields=lambda pos: (exact(pos, 0.0), exact_solution.pressure(
+            pos[:, 0], pos[:, 1], 0.0, side, nu, v0, p["density"])),
         initial_pressure=exact_solution.pressure(fluid[:, 0], fluid[:, 1], 0.0, side, nu, v0,
                                                  p["density"]),
         extra_measures=decay,

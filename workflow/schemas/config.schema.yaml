@@ -200,12 +200,17 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: density from kernel summation or the continuity equation [-]
+                  description: density from kernel summation or the continuity equation; auto = continuity
+                    for scene taylor_green (it starts from the vortex's pressure and, with density diffusion
+                    and shifting, stays accurate at Re 100; README), summation otherwise [-]
                   type: string
                   enum:
+                  - auto
                   - summation
                   - continuity
-                description: 'values to sweep: density from kernel summation or the continuity equation
+                description: 'values to sweep: density from kernel summation or the continuity equation;
+                  auto = continuity for scene taylor_green (it starts from the vortex''s pressure and,
+                  with density diffusion and shifting, stays accurate at Re 100; README), summation otherwise
                   [-]'
               eta2:
                 type: array
@@ -328,6 +333,82 @@ properties:
                   summation density is rho0 at every particle (no start-up pressure on rings, near curved
                   walls or in disorder); lattice = rho0 x the particle''s volume on the ideal lattice
                   [-]'
+              shifting:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'particle shifting during the run (delta-plus shifting, Sun et al. 2017,
+                    with the Taylor correction of Lind et al. 2012; see sph.regularisation): auto = on
+                    for a disordered layout (random, jitter > 0) or scene taylor_green, off on a lattice
+                    in the channels [-]'
+                  type: string
+                  enum:
+                  - auto
+                  - none
+                  - 'on'
+                description: 'values to sweep: particle shifting during the run (delta-plus shifting,
+                  Sun et al. 2017, with the Taylor correction of Lind et al. 2012; see sph.regularisation):
+                  auto = on for a disordered layout (random, jitter > 0) or scene taylor_green, off on
+                  a lattice in the channels [-]'
+              shifting_coefficient:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'A of the shifting diffusivity D = A h U dt (U = reference speed; Sun et
+                    al. 2017''s CFL Ma (2h)^2 is A = 4; 16 measured best for Taylor-Green at Re 100: 1.4
+                    % L2 against 8 % at 4 by t v0/L = 0.2) [-]'
+                  type: number
+                  exclusiveMinimum: 0.0
+                  maximum: 1000.0
+                description: 'values to sweep: A of the shifting diffusivity D = A h U dt (U = reference
+                  speed; Sun et al. 2017''s CFL Ma (2h)^2 is A = 4; 16 measured best for Taylor-Green
+                  at Re 100: 1.4 % L2 against 8 % at 4 by t v0/L = 0.2) [-]'
+              density_diffusion:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: delta of the density diffusion term (Molteni & Colagrossi 2009) with continuity
+                    density (null = 0.1 with continuity density, 0 with summation, where it has no meaning)
+                    [-]
+                  type:
+                  - number
+                  - 'null'
+                  minimum: 0.0
+                  maximum: 1.0
+                description: 'values to sweep: delta of the density diffusion term (Molteni & Colagrossi
+                  2009) with continuity density (null = 0.1 with continuity density, 0 with summation,
+                  where it has no meaning) [-]'
+              relaxation:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'settle the fluid particles before t = 0 by shifting along the concentration
+                    gradient, walls fixed (then the consistent masses): auto = on for a random layout
+                    or jitter > 0 [-]'
+                  type: string
+                  enum:
+                  - auto
+                  - none
+                  - 'on'
+                description: 'values to sweep: settle the fluid particles before t = 0 by shifting along
+                  the concentration gradient, walls fixed (then the consistent masses): auto = on for
+                  a random layout or jitter > 0 [-]'
+              relaxation_iterations:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: most relaxation iterations (each costs about one density pass; stops earlier
+                    once the kernel sum is within 1 % of the lattice's) [-]
+                  type: integer
+                  minimum: 1
+                  maximum: 100000
+                description: 'values to sweep: most relaxation iterations (each costs about one density
+                  pass; stops earlier once the kernel sum is within 1 % of the lattice''s) [-]'
               layout:
                 type: array
                 minItems: 1
@@ -513,9 +594,12 @@ properties:
                 exclusiveMinimum: 0.0
                 maximum: 1000000.0
               density_method:
-                description: density from kernel summation or the continuity equation [-]
+                description: density from kernel summation or the continuity equation; auto = continuity
+                  for scene taylor_green (it starts from the vortex's pressure and, with density diffusion
+                  and shifting, stays accurate at Re 100; README), summation otherwise [-]
                 type: string
                 enum:
+                - auto
                 - summation
                 - continuity
               eta2:
@@ -578,6 +662,47 @@ properties:
                 enum:
                 - consistent
                 - lattice
+              shifting:
+                description: 'particle shifting during the run (delta-plus shifting, Sun et al. 2017,
+                  with the Taylor correction of Lind et al. 2012; see sph.regularisation): auto = on for
+                  a disordered layout (random, jitter > 0) or scene taylor_green, off on a lattice in
+                  the channels [-]'
+                type: string
+                enum:
+                - auto
+                - none
+                - 'on'
+              shifting_coefficient:
+                description: 'A of the shifting diffusivity D = A h U dt (U = reference speed; Sun et
+                  al. 2017''s CFL Ma (2h)^2 is A = 4; 16 measured best for Taylor-Green at Re 100: 1.4
+                  % L2 against 8 % at 4 by t v0/L = 0.2) [-]'
+                type: number
+                exclusiveMinimum: 0.0
+                maximum: 1000.0
+              density_diffusion:
+                description: delta of the density diffusion term (Molteni & Colagrossi 2009) with continuity
+                  density (null = 0.1 with continuity density, 0 with summation, where it has no meaning)
+                  [-]
+                type:
+                - number
+                - 'null'
+                minimum: 0.0
+                maximum: 1.0
+              relaxation:
+                description: 'settle the fluid particles before t = 0 by shifting along the concentration
+                  gradient, walls fixed (then the consistent masses): auto = on for a random layout or
+                  jitter > 0 [-]'
+                type: string
+                enum:
+                - auto
+                - none
+                - 'on'
+              relaxation_iterations:
+                description: most relaxation iterations (each costs about one density pass; stops earlier
+                  once the kernel sum is within 1 % of the lattice's) [-]
+                type: integer
+                minimum: 1
+                maximum: 100000
               layout:
                 description: initial particle layout (lattice = isotropic; the others are the thesis's)
                   [-]

@@ -1,0 +1,241 @@
+"""Particle regularisation: shifting, density diffusion and the initial relaxation.
+
+Gather loops like sph.equations (every loop writes only its own particle's entry).
+
+* Shifting (Sun, Colagrossi, Marrone & Zhang 2017, "The delta-plus-SPH model", JCP 325,
+  eq. 29, with the Fickian law of Lind, Xu, Stansby & Rogers 2012, JCP 231): the fluid
+  particles move by dr_a = -D sum_b V_b (1 + R (W_ab / W(dx))^n) grad_a W_ab with
+  D = A h U dt (Sun's CFL Ma (2h)^2 with U the reference speed), R = 0.2, n = 4, and the
+  velocity (and a continuity density) corrected by the Taylor step dr . grad (Lind 2012
+  sect. 3.3). Wall particles count in the concentration gradient; a particle never moves
+  more than half of its distance to the surface of any wall neighbour towards it.
+* Density diffusion (Molteni & Colagrossi 2009, CPC 180, eq. 9): drho_a/dt +=
+  2 delta h c0 sum_b V_b (rho_a - rho_b) (r_ab . grad_a W_ab) / r_ab^2 over fluid
+  neighbours (zero flux through the walls); the pair term times V_a is antisymmetric, so
+  sum_a V_a drho_a/dt is unchanged.
+* Relaxation before t = 0 (the packing stage of SPHinXsys, Zhu, Zhang & Hu 2021, CPC 258):
+  the same shifting, driven by the concentration gradient alone with the walls fixed,
+  until the kernel-summed density of the layout is nearly uniform.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .equations import kernel_norm, minimum_image, separation, third
+from .kernels import shape, shape_derivative
+
+TENSILE_R, TENSILE_N = 0.2, 4  # Sun et al. 2017 anti-clustering term (Monaghan 2000)
+
+
+@njit(cache=True, inline="always")
+def _wall_depth(rx, ry, rz, w, wall_normal, wall_distance, periods):
+    """Distance of a (at r_ab from wall particle b = n_fluid + w) to b's (tangent) wall surface."""
+    nx, ny, nz = wall_normal[w, 0], wall_normal[w, 1], third(wall_normal, w, periods)
+    return -(nx * rx + ny * ry + nz * rz) - wall_distance[w], nx, ny, nz
+
+
+@njit(parallel=True, cache=True)
+def shift_displacement(pos, vel, rho, mass, n_fluid, offsets, neighbours, wall_normal,
+                       wall_distance, kcode, h, sigma, support, periods, coefficient,
+                       tensile, w_dx, cap, fluid_volume, gradients, dr, du, drho):
+    """dr_a = -coefficient * sum_b V_b (1 + R (W/W_dx)^n) grad_a W_ab, capped at ``cap`` and
+    kept on the fluid side of every wall neighbour (see the module docstring). With
+    ``gradients`` also du_a = dr_a . grad u_a and drho_a = dr_a . grad rho_a, the gradients
+    sum_b V_b (f_b - f_a) grad_a W_ab (walls: their extrapolated velocity and density).
+    V_b = m_b / rho_b, or ``fluid_volume`` > 0 for every particle (the relaxation).
+    The wall guarantee needs ``cap`` <= half the Verlet skin: a particle without wall
+    neighbours is then farther from every wall than it can move."""
+    norm_w = kernel_norm(sigma, h, periods)
+    norm = norm_w / h
+    dim = len(periods)
+    inv_h = 1.0 / h
+    for a in prange(n_fluid):
+        gx = 0.0
+        gy = 0.0
+        gz = 0.0
+        for k in range(offsets[a], offsets[a + 1]):
+            b = neighbours[k]
+            rx, ry, rz, r = separation(pos, a, b, periods)
+            q = r * inv_h
+            if q >= support or r == 0.0:
+                continue
+            vb = fluid_volume if fluid_volume > 0.0 else mass[b] / rho[b]
+            f = vb * norm * shape_derivative(kcode, q) / r
+            if tensile:
+                ratio = norm_w * shape(kcode, q) / w_dx
+                f *= 1.0 + TENSILE_R * ratio ** TENSILE_N
+            gx += f * rx
+            gy += f * ry
+            gz += f * rz
+        sx, sy, sz = -coefficient * gx, -coefficient * gy, -coefficient * gz
+        length = math.sqrt(sx * sx + sy * sy + sz * sz)
+        if length > cap:
+            s = cap / length
+            sx, sy, sz = sx * s, sy * s, sz * s
+        # walls: at most half the distance to each wall neighbour's surface towards it
+        for k in range(offsets[a], offsets[a + 1]):
+            b = neighbours[k]
+            if b < n_fluid:
+                continue
+            rx, ry, rz, r = separation(pos, a, b, periods)
+            depth, nx, ny, nz = _wall_depth(rx, ry, rz, b - n_fluid, wall_normal,
+                                            wall_distance, periods)
+            towards = sx * nx + sy * ny + sz * nz
+            limit = 0.5 * max(depth, 0.0)
+            if towards > limit:
+                excess = towards - limit
+                sx -= excess * nx
+                sy -= excess * ny
+                sz -= excess * nz
+        dr[a, 0] = sx
+        dr[a, 1] = sy
+        if dim == 3:
+            dr[a, 2] = sz
+        if gradients:
+            # grad f_a as a (dim x dim) and a vector, then the Taylor step along dr_a
+            g00 = g01 = g02 = g10 = g11 = g12 = g20 = g21 = g22 = 0.0
+            r0 = r1 = r2 = 0.0
+            for k in range(offsets[a], offsets[a + 1]):
+                b = neighbours[k]
+                rx, ry, rz, r = separation(pos, a, b, periods)
+                q = r * inv_h
+                if q >= support or r == 0.0:
+                    continue
+                f = mass[b] / rho[b] * norm * shape_derivative(kcode, q) / r
+                wx, wy, wz = f * rx, f * ry, f * rz
+                du0 = vel[b, 0] - vel[a, 0]
+                du1 = vel[b, 1] - vel[a, 1]
+                du2 = third(vel, b, periods) - third(vel, a, periods)
+                g00 += du0 * wx
+                g01 += du0 * wy
+                g02 += du0 * wz
+                g10 += du1 * wx
+                g11 += du1 * wy
+                g12 += du1 * wz
+                g20 += du2 * wx
+                g21 += du2 * wy
+                g22 += du2 * wz
+                d = rho[b] - rho[a]
+                r0 += d * wx
+                r1 += d * wy
+                r2 += d * wz
+            du[a, 0] = g00 * sx + g01 * sy + g02 * sz
+            du[a, 1] = g10 * sx + g11 * sy + g12 * sz
+            if dim == 3:
+                du[a, 2] = g20 * sx + g21 * sy + g22 * sz
+            drho[a] = r0 * sx + r1 * sy + r2 * sz
+
+
+@njit(cache=True)
+def apply_shift(pos, dr, n_fluid, periods, reference):
+    """pos += dr with the periodic wrap; returns the largest displacement since
+    ``reference`` (the positions of the last neighbour-list build)."""
+    largest = 0.0
+    dim = pos.shape[1]
+    for a in range(n_fluid):
+        moved = 0.0
+        for c in range(dim):
+            x = pos[a, c] + dr[a, c]
+            period = periods[c]
+            if period > 0.0:
+                x -= period * math.floor(x / period)
+                if x >= period:
+                    x -= period
+            pos[a, c] = x
+            d = minimum_image(x - reference[a, c], period)
+            moved += d * d
+        largest = max(largest, moved)
+    return math.sqrt(largest)
+
+
+@njit(parallel=True, cache=True)
+def density_diffusion(pos, rho, mass, n_fluid, offsets, neighbours, kcode, h, sigma,
+                      support, periods, delta, c0, drho):
+    """drho_a += 2 delta h c0 sum_b V_b (rho_a - rho_b) (r_ab . grad_a W_ab) / r^2
+    (Molteni & Colagrossi 2009, eq. 9), fluid neighbours only."""
+    norm = kernel_norm(sigma, h, periods) / h
+    scale = 2.0 * delta * h * c0
+    inv_h = 1.0 / h
+    for a in prange(n_fluid):
+        total = 0.0
+        for k in range(offsets[a], offsets[a + 1]):
+            b = neighbours[k]
+            if b >= n_fluid:
+                continue
+            r = separation(pos, a, b, periods)[3]
+            q = r * inv_h
+            if q < support and r > 0.0:
+                total += mass[b] / rho[b] * (rho[a] - rho[b]) * norm * shape_derivative(kcode, q) / r
+        drho[a] += scale * total
+
+
+def kernel_at_spacing(system, dx: float) -> float:
+    dim = system.dim
+    return system.sigma / system.h**dim * float(shape(system.kcode, dx / system.h))
+
+
+def relax(system, dx: float, iterations: int, tolerance: float) -> tuple[int, float, float]:
+    """Settle the fluid particles (walls fixed) before t = 0: shifting along minus the
+    concentration gradient, V = dx^dim for every particle, D = 0.25 h^2 per iteration and at
+    most 0.1 dx per iteration, until the kernel sum of the nominal volumes,
+    C_a = sum_b V W_ab, is within ``tolerance`` of its lattice value everywhere (checked every
+    10 iterations) or ``iterations`` are spent. Returns (iterations used, initial and final
+    max |C / C_lattice - 1|)."""
+    n = system.n_fluid
+    volume = dx**system.dim
+    dr = np.zeros((n, system.dim))
+    dummy_v = np.zeros((1, system.dim))
+    dummy_r = np.zeros(1)
+    w_dx = kernel_at_spacing(system, dx)
+    lattice = _lattice_sum(system, dx)
+    first = residual = _concentration_residual(system, volume, lattice)
+    used = 0
+    for used in range(1, iterations + 1):
+        nl = system.nlist
+        shift_displacement(system.pos, system.vel, system.rho, system.mass, n, nl.offsets,
+                           nl.neighbours, system.wall_normal, system.wall_distance,
+                           *system._common(), 0.25 * system.h**2, True, w_dx, 0.1 * dx,
+                           volume, False, dr, dummy_v, dummy_r)
+        moved = apply_shift(system.pos, dr, n, system.periods, nl.reference)
+        if moved >= 0.5 * system.skin:
+            system.update_neighbours()
+        if used % 10 == 0 or used == iterations:
+            residual = _concentration_residual(system, volume, lattice)
+            if residual < tolerance:
+                break
+    system.update_neighbours()
+    return used, first, residual
+
+
+def _lattice_sum(system, dx):
+    """sum over the ideal lattice of dx^dim W: the concentration of a perfect packing."""
+    reach = math.ceil(system.support * system.h / dx)
+    offsets = np.arange(-reach, reach + 1) * dx
+    grids = np.meshgrid(*([offsets] * system.dim))
+    q = np.sqrt(sum(g * g for g in grids)).ravel() / system.h
+    total = sum(float(shape(system.kcode, x)) for x in q if x < system.support)
+    return dx**system.dim * system.sigma / system.h**system.dim * total
+
+
+@njit(parallel=True, cache=True)
+def _concentration(pos, n_fluid, offsets, neighbours, kcode, h, sigma, support, periods,
+                   volume, out):
+    norm = kernel_norm(sigma, h, periods)
+    for a in prange(n_fluid):
+        total = shape(kcode, 0.0)
+        for k in range(offsets[a], offsets[a + 1]):
+            q = separation(pos, a, neighbours[k], periods)[3] / h
+            if q < support:
+                total += shape(kcode, q)
+        out[a] = volume * norm * total
+
+
+def _concentration_residual(system, volume, lattice):
+    out = np.empty(system.n_fluid)
+    nl = system.nlist
+    _concentration(system.pos, system.n_fluid, nl.offsets, nl.neighbours, *system._common(),
+                   volume, out)
+    return float(np.abs(out / lattice - 1).max())

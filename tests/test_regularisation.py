@@ -1,0 +1,173 @@
+"""Invariants of the regularisation remedies (sph.regularisation): shifting, density
+diffusion and the initial relaxation. Each vanishes on a uniform lattice at rest, conserves
+what it claims to, and never moves a particle across a wall."""
+import numpy as np
+import pytest
+
+import sph
+from sph import regularisation, solver
+
+CHANNEL = dict(kernel="quintic", particles_across=12, length_ratio=0, t_end=0.01,
+               output_interval=0.01)
+BOX = dict(scene="taylor_green", kernel="quintic", particles_across=16, v0=1e-3,
+           diameter=0.1, t_end=1.0, output_interval=1.0)
+
+
+def system_of(params, relax=False):
+    info = solver.plan(params)
+    system, scene = solver.build_system(info)
+    if relax:
+        solver.relax(system, scene, info["params"], info)
+    solver.start(system, scene_density=scene.initial_pressure is not None)
+    return system, scene, info
+
+
+def displacement(system, coefficient, gradients=False, cap=None):
+    n = system.n_fluid
+    dr, du, drho = np.zeros((n, system.dim)), np.zeros((n, system.dim)), np.zeros(n)
+    nl = system.nlist
+    regularisation.shift_displacement(
+        system.pos, system.vforce, system.rho, system.mass, n, nl.offsets, nl.neighbours,
+        system.wall_normal, system.wall_distance, *system._common(), coefficient, True,
+        regularisation.kernel_at_spacing(system, system.dx),
+        cap if cap is not None else 0.05 * system.dx, 0.0, gradients, dr, du, drho)
+    return dr, du, drho
+
+
+@pytest.mark.parametrize("params", [CHANNEL, dict(CHANNEL, walls=False), BOX])
+def test_shifting_vanishes_on_a_lattice_at_rest(params):
+    system, _, _ = system_of(params)
+    system.vforce[:] = 0.0
+    system.rho[: system.n_fluid] = system.rho0  # at rest (the vortex's start has a pressure)
+    dr, du, _ = displacement(system, system.h**2, gradients=True)
+    assert np.abs(dr).max() < 1e-12 * system.dx
+    assert np.abs(du).max() == 0.0
+
+
+def test_shifting_taylor_correction_is_exact_for_a_uniform_velocity():
+    system, _, _ = system_of(dict(CHANNEL, jitter=0.2, relaxation="none", walls=False))
+    system.vforce[:] = [3.0, -1.0]
+    _, du, _ = displacement(system, system.h**2, gradients=True)
+    assert np.abs(du).max() < 1e-12
+
+
+def test_shifting_moves_a_disordered_layout_towards_uniform():
+    system, _, _ = system_of(dict(CHANNEL, jitter=0.3, relaxation="none", walls=False))
+    volume = system.dx**2
+    lattice = regularisation._lattice_sum(system, system.dx)
+    before = regularisation._concentration_residual(system, volume, lattice)
+    for _ in range(20):
+        dr, _, _ = displacement(system, 0.25 * system.h**2)
+        regularisation.apply_shift(system.pos, dr, system.n_fluid, system.periods,
+                                   system.nlist.reference)
+        system.update_neighbours()
+    after = regularisation._concentration_residual(system, volume, lattice)
+    assert after < 0.5 * before, (before, after)
+
+
+def test_shifting_never_moves_a_particle_across_a_wall():
+    """A particle put almost onto the wall, pushed with a huge coefficient at the largest cap
+    the Verlet list allows (half the skin; the run uses 0.05 dx, the relaxation 0.1 dx),
+    keeps at least half its distance to the wall surface; no particle leaves the channel."""
+    system, _, _ = system_of(dict(CHANNEL, jitter=0.3, relaxation="none"))
+    d = 0.5e-3
+    n = system.n_fluid
+    near = int(np.argmax(system.pos[:n, 1]))
+    system.pos[near, 1] = d - 1e-3 * system.dx
+    system.update_neighbours()
+    gap = d - np.abs(system.pos[:n, 1])
+    for _ in range(5):
+        dr, _, _ = displacement(system, 1e3 * system.h**2, cap=0.5 * system.skin)
+        regularisation.apply_shift(system.pos, dr, n, system.periods, system.nlist.reference)
+        system.update_neighbours()
+        new_gap = d - np.abs(system.pos[:n, 1])
+        assert np.all(new_gap >= 0.5 * gap - 1e-15)
+        gap = new_gap
+    assert np.all(np.abs(system.pos[:n, 1]) < d)
+
+
+def test_shifting_run_conserves_mass_and_keeps_particles_inside():
+    ds = sph.run(dict(CHANNEL, jitter=0.3, v0=0.1, t_end=0.002, output_interval=0.001))
+    assert ds.attrs["status"] == "completed"
+    assert ds.attrs["shifting"] != "none"
+    system, _, _ = system_of(dict(CHANNEL, jitter=0.3, v0=0.1))
+    mass = system.mass.sum()
+    for _ in range(50):
+        system.step(solver.plan(dict(CHANNEL, v0=0.1))["dt"])
+    assert system.mass.sum() == mass
+    assert np.all(np.abs(system.pos[: system.n_fluid, 1]) < 0.5e-3)
+    assert system.calls["shift"] == 50
+
+
+def diffusion_rate(system, delta=0.1):
+    drho = np.zeros(system.n_total)
+    nl = system.nlist
+    regularisation.density_diffusion(system.pos, system.rho, system.mass, system.n_fluid,
+                                     nl.offsets, nl.neighbours, *system._common(), delta,
+                                     system.c0, drho)
+    return drho[: system.n_fluid]
+
+
+def test_density_diffusion_vanishes_for_uniform_density():
+    system, _, _ = system_of(dict(BOX, jitter=0.2, relaxation="none"))
+    system.rho[:] = system.rho0
+    assert np.abs(diffusion_rate(system)).max() == 0.0
+
+
+def test_density_diffusion_conserves_the_volume_integral_and_smooths_a_peak():
+    system, _, _ = system_of(dict(BOX, jitter=0.2, relaxation="none"))
+    n = system.n_fluid
+    rng = np.random.default_rng(3)
+    system.rho[:n] = system.rho0 * (1 + 0.01 * rng.standard_normal(n))
+    peak = int(np.argmax(system.rho[:n]))
+    rate = diffusion_rate(system)
+    volume = system.mass[:n] / system.rho[:n]
+    scale = np.abs(volume * rate).sum()
+    assert abs(np.sum(volume * rate)) < 1e-12 * scale  # sum_a V_a drho_a/dt = 0
+    assert rate[peak] < 0
+
+
+def test_relaxation_settles_a_random_layout_inside_the_walls():
+    system, scene, info = system_of(dict(CHANNEL, layout="random"))
+    assert info["relaxation_on"]
+    n = system.n_fluid
+    assert np.all(np.abs(system.pos[:n, 1]) < 0.5e-3)
+    info = solver.plan(dict(CHANNEL, layout="random"))
+    system, scene = solver.build_system(info)
+    record = solver.relax(system, scene, info["params"], info)
+    assert record["relaxation_residual"] < 0.2 * record["relaxation_initial_residual"]
+    assert 1 <= record["relaxation_iterations"] <= info["params"]["relaxation_iterations"]
+
+
+def test_relaxation_is_recorded_and_the_random_run_starts_at_rest_density():
+    ds = sph.run(dict(CHANNEL, layout="random"))
+    assert ds.attrs["status"] == "completed"
+    assert ds.attrs["relaxation"] != "none"
+    assert ds.attrs["relaxation_residual"] < ds.attrs["relaxation_initial_residual"]
+    assert ds.attrs["initial_density_deviation"] < 1e-6  # consistent masses after relaxing
+
+
+def test_relaxation_restarts_the_taylor_green_fields_at_the_settled_positions():
+    system, scene, _ = system_of(dict(BOX, layout="random"), relax=True)
+    n = system.n_fluid
+    assert np.allclose(system.vel[:n], scene.exact_velocity(system.pos[:n], 0.0))
+
+
+def test_creeping_flow_on_a_lattice_runs_without_remedies_and_unchanged():
+    info = solver.plan(CHANNEL)
+    assert not info["shifting_on"] and not info["relaxation_on"]
+    assert info["density_diffusion_delta"] == 0.0
+    default = sph.run(CHANNEL)
+    off = sph.run(dict(CHANNEL, shifting="none", relaxation="none"))
+    assert np.array_equal(default["velocity_x"].values, off["velocity_x"].values)
+    assert np.array_equal(default["error_l2"].values, off["error_l2"].values)
+    assert default.attrs["shifting"] == "none" and default.attrs["relaxation"] == "none"
+
+
+def test_auto_turns_the_remedies_on_where_a_case_needs_them():
+    assert not solver.plan(dict(CHANNEL, v0=0.1))["shifting_on"]  # Re 100: rows slide
+    assert solver.plan(dict(CHANNEL, jitter=0.1))["shifting_on"]
+    assert solver.plan(dict(CHANNEL, jitter=0.1))["relaxation_on"]
+    tg = solver.plan(BOX)
+    assert tg["shifting_on"] and tg["density_method"] == "continuity"
+    assert tg["density_diffusion_delta"] == 0.1
