@@ -123,6 +123,54 @@ studies:
       jitter: [0.0, 0.05, 0.1, 0.2]
     fixed: *centre
     case_notebooks: false
+  extremes_shifting:
+    description: "Stability: particle shifting (none / on / auto) on the random layout (relaxed before t = 0)"
+    analysis: stability
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      shifting: [none, "on", auto]
+    fixed:
+      <<: *centre
+      layout: random
+    case_notebooks: false
+  extremes_relaxation:
+    description: "Stability: relaxation before t = 0 (none / auto) on the random layout"
+    analysis: stability
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      relaxation: [none, auto]
+    fixed:
+      <<: *centre
+      layout: random
+    case_notebooks: false
+
+  # ---- Taylor-Green vortex (L = 0.1 m, nu = 1e-6: Re = v0 L / nu) ----
+  tradeoff_taylor_green:
+    description: "Speed against accuracy: Taylor-Green vortex at Re 100 to t v0 / L = 2, defaults (continuity density, delta-SPH, shifting)"
+    analysis: tradeoff
+    grid:
+      kernel: [quintic, wendland]
+      particles_across: [16, 25, 50]
+    fixed:
+      scene: taylor_green
+      diameter: 0.1
+      v0: 1.0e-3
+      t_end: 200.0
+      output_interval: 20.0
+    case_notebooks: false
+  tradeoff_taylor_green_re1000:
+    description: "Taylor-Green vortex at Re 1000 to t v0 / L = 2"
+    analysis: tradeoff
+    grid:
+      kernel: [quintic]
+      particles_across: [25, 50]
+    fixed:
+      scene: taylor_green
+      diameter: 0.1
+      v0: 1.0e-2
+      t_end: 20.0
+      output_interval: 2.0
+    case_notebooks: false
 
   # ---- lean scenes ----
   lean_length:

@@ -7,8 +7,10 @@ steady state): with the second-order step dt_factor 2 is the largest stable
 one for quintic and gaussian (2.5 diverges), 1.5 for quadratic, 1 for cubic
 and wendland; dt_factor 4 and 8 diverge promptly. With masses from the
 ideal lattice (particle_mass=lattice) the random layout exceeds the density
-tolerance at the first step, and jitter 0.3 too; consistent masses (the
-default) start both at rest density. A tiny sound speed (c0 = 0.1 v0) does *not* blow up at this Reynolds
+tolerance at the first step, and jitter 0.3 too, unless relaxed; consistent masses start
+both at rest density. With the defaults (relaxation and shifting on for disordered
+layouts) both run and stay accurate (20 across: random 0.39 %, jitter 0.2 0.50 %;
+40 across: 0.25 % and 0.31 %). A tiny sound speed (c0 = 0.1 v0) does *not* blow up at this Reynolds
 number (0.0125: pressure barely matters) but is an order of magnitude less
 accurate. Quintic needs 12 particles across for < 1 % (1.4 % at 10)."""
 from __future__ import annotations
@@ -56,7 +58,7 @@ def test_dt_factor_4_diverges_for_the_compact_low_order_kernels(kernel):
 @pytest.mark.parametrize("layout,jitter", [("random", 0.0), ("lattice", 0.3)])
 def test_disordered_start_with_lattice_masses_exceeds_the_density_tolerance_at_once(
         layout, jitter):
-    ds = run(layout=layout, jitter=jitter, particle_mass="lattice")
+    ds = run(layout=layout, jitter=jitter, particle_mass="lattice", relaxation="none")
     assert_diverged(ds, "density", before=1e-3)
     assert ds.sizes["time"] == 0  # not one output interval reached
 
@@ -67,6 +69,17 @@ def test_just_inside_the_stable_range_is_stable_and_accurate(across, dt_factor):
     assert ds.attrs["status"] == "completed"
     assert math.isnan(float(ds.attrs["divergence_time"]))
     assert final_error(ds) < 0.01
+
+
+@pytest.mark.parametrize("layout,jitter", [("random", 0.0), ("lattice", 0.3)])
+def test_disordered_start_with_the_defaults_is_stable_and_accurate(layout, jitter):
+    """The relaxation and shifting that auto turns on make the strongest disorder run,
+    even with lattice masses (the relaxation settles the packing first)."""
+    for mass in ("consistent", "lattice"):
+        ds = run(layout=layout, jitter=jitter, particle_mass=mass)
+        assert ds.attrs["status"] == "completed"
+        assert ds.attrs["relaxation"] != "none" and ds.attrs["shifting"] != "none"
+        assert final_error(ds) < 0.02
 
 
 def test_consistent_masses_start_a_jittered_lattice_at_rest_density():

@@ -171,3 +171,16 @@ def test_auto_turns_the_remedies_on_where_a_case_needs_them():
     tg = solver.plan(BOX)
     assert tg["shifting_on"] and tg["density_method"] == "continuity"
     assert tg["density_diffusion_delta"] == 0.1
+
+
+def test_taylor_green_at_re_100_converges_with_the_defaults():
+    """Re 100 to t v0/L = 0.2 with the defaults (continuity density, delta-SPH, shifting).
+    Measured: error_l2 1.6 % / 0.71 % / 0.30 % and error_decay 2.3 % / 0.91 % / 0.44 %
+    at 16 / 32 / 64 across (order ~1.2: shifting and disorder make it first order)."""
+    def final(across):
+        ds = sph.run(dict(BOX, particles_across=across, t_end=20.0, output_interval=10.0))
+        assert ds.attrs["status"] == "completed"
+        return float(ds["error_l2"].values[-1]), float(ds["error_decay"].values[-1])
+    (l2_16, decay_16), (l2_32, decay_32) = final(16), final(32)
+    assert l2_32 < l2_16 / 1.8 and decay_32 < decay_16 / 2.0
+    assert l2_32 < 0.01 and decay_32 < 0.012
