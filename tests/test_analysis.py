@@ -225,8 +225,9 @@ def test_extended_config_wiring():
     cases = study.expand_config(config)
     studies = config["studies"]
     assert all(spec.get("analysis") in study.ANALYSES for spec in studies.values())
-    assert study.analysis_studies(studies, "tradeoff") == ["tradeoff", "tradeoff_pipe",
-                                                           "tradeoff_couette"]
+    assert study.analysis_studies(studies, "tradeoff") == [
+        "tradeoff", "tradeoff_pipe", "tradeoff_couette", "tradeoff_taylor_green",
+        "tradeoff_taylor_green_re1000"]
     assert study.analysis_studies(studies, "scenes") == ["channel_pipe"]
     assert set(studies["channel_pipe"]["grid"]["scene"]) == {"poiseuille", "pipe"}
     axes = study.stability_axes(studies)

@@ -15,6 +15,8 @@ from ..params import ParameterError
 from . import Scene, layout
 
 EXACT_SOURCE = "Taylor & Green 1937 (2D decaying vortex)"
+H_OVER_DX = {"quintic": 1.3, "gaussian": 1.3, "quadratic": 1.95, "cubic": 1.95,
+             "wendland": 1.95}  # support radius 3.9 dx for every kernel
 
 
 def geometry(p: dict) -> dict:
@@ -22,7 +24,13 @@ def geometry(p: dict) -> dict:
         raise ParameterError("forcing", p["forcing"], "v0 for scene taylor_green (it has no body force)")
     if p["body_force"] not in (None, 0.0):
         raise ParameterError("body_force", p["body_force"], "null or 0 for scene taylor_green")
-    g = layout.spacing(dict(p, length_ratio=1.0), p["diameter"])
+    wide = dict(p, length_ratio=1.0)
+    if p["h_over_dx"] is None and p["smoothing_length"] is None:
+        # the vortex's pressure gradient needs a wider support than the channel's shear
+        # flow: at 0.8 dx (the quintic default) it turns unstable within t v0/L = 0.1,
+        # at 1.3 dx it stays accurate (README, Taylor-Green)
+        wide["h_over_dx"] = H_OVER_DX.get(p["kernel"])
+    g = layout.spacing(wide, p["diameter"])
     across, dx = g["particles_across"], g["dx"]
     shortest = int(2 * layout.search_radius(p, g) / dx) + 1
     if across < shortest:
@@ -32,7 +40,10 @@ def geometry(p: dict) -> dict:
     side = across * dx
     g.update(dim=2, particles_along=across, segment_length=side, wall_layers=0,
              fluid_particles=across * across, wall_particles=0, periods=(side, side),
-             body_force=(0.0, 0.0), reference_speed=p["v0"])
+             body_force=(0.0, 0.0), reference_speed=p["v0"],
+             # what the auto settings choose here: continuity density (the vortex starts
+             # with its pressure field) and shifting (its particles leave any lattice)
+             auto={"density_method": "continuity", "shifting": True})
     g["neighbours_estimate"] = layout.neighbours_estimate(g, 2)
     return g
 
@@ -70,6 +81,8 @@ def build(p: dict) -> Scene:
         sizes={key: g[key] for key in ("dx", "h", "support_radius", "particles_across",
                                        "particles_along", "segment_length", "wall_layers")},
         initial_velocity=start,
+        initial_fields=lambda pos: (exact(pos, 0.0), exact_solution.pressure(
+            pos[:, 0], pos[:, 1], 0.0, side, nu, v0, p["density"])),
         initial_pressure=exact_solution.pressure(fluid[:, 0], fluid[:, 1], 0.0, side, nu, v0,
                                                  p["density"]),
         extra_measures=decay,
