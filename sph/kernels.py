@@ -26,19 +26,34 @@ class Kernel:
     # Default h/dx in 2D: every kernel reaches 2.4 dx (about 20 neighbours). With the
     # Laplacian correction the error is set by the wall extrapolation across the support,
     # so the smallest support that keeps a robust neighbour count is the most accurate
-    # (README). In 3D the support reaches 3 dx (about 110 neighbours): the pipe's ring
-    # layout needs the larger support to integrate the viscous term isotropically
-    # (quintic, pipe at 20 across: 0.20 % at h = 0.8 dx, 0.13 % at 1.0 dx, README).
+    # (README).
     h_over_dx: float
     source: str
-    # Default dt_factor, from the largest stable one measured at 20 across with the
-    # second-order step: 2 for gaussian and quintic (default 1.5), 1.5 for quadratic
-    # (default 1), 1 for cubic and Wendland (1.5 diverges; default 1). The error then stays
-    # within 0.5 % of dt_factor 0.25's (README).
+    # Default dt_factor. The step (sph.integrator) reuses the previous force pass's
+    # acceleration, a_{n+1} = f(v_n + dt a_n), v_{n+1} = v_n + dt (a_n + a_{n+1}) / 2, whose
+    # amplification for dv/dt = lambda v has a root -1 at lambda dt = -1: stable only for
+    # |lambda_max| dt <= 1 (Heun's own limit would be 2). The viscous lambda_max is about 1.5x
+    # larger in 3D than in 2D, so each default keeps |lambda_max| dt <= 0.93 at the kernel's
+    # 3D h/dx in the pipe (measured eigenvalue of the assembled viscous operator, README) and
+    # is then stable in 2D too (2D limits measured at 20 across: 2 gaussian and quintic, 1.5
+    # quadratic, 1 cubic and Wendland).
     dt_factor: float = 1.0
+    # Default h/dx in 3D. On the pipe's ring layout (x-planes dx apart, rings dx apart) part
+    # of the viscous operator's quadrature error does not fall with resolution at fixed h/dx;
+    # the scalar trace correction removes its trace only. For cubic and Wendland it is the
+    # axial/transverse split of the second moment, e = 1/2 - 3/2 T_xx / tr T (T = sum_b V_b
+    # (-W'/r) r_ab r_ab), the transverse Laplacian's relative error: cubic at 1.5 dx -0.18 %
+    # (the pipe stalls at 0.18 %), at 2.0 dx -0.01 %; Wendland at 1.3 dx +0.17 %, at 1.5 dx
+    # -0.03 % (bulk means, 20 across). The gaussian stalls at 1.0 dx (steady pipe error 0.09,
+    # 0.05, 0.06 % at 10, 20, 40 across) and converges at 1.1 dx (0.06, 0.009 %). Measured
+    # with the assembled viscous operator and confirmed by runs (README). None = 3 dx / support.
+    h_over_dx_3d: float | None = None
 
     def default_h_over_dx(self, dim: int) -> float:
-        return self.h_over_dx if dim < 3 else 3.0 / self.support
+        if dim < 3:
+            return self.h_over_dx
+        return self.h_over_dx_3d if self.h_over_dx_3d is not None else 3.0 / self.support
+
     def w(self, q):
         return _vectorised(shape, self.code, q)
 
@@ -68,15 +83,15 @@ KERNELS = {k.name: k for k in [
     Kernel("gaussian", 0, 3.0, {1: 1 / (math.sqrt(math.pi) * math.erf(3.0)),
                                 2: 1 / (math.pi * (1 - _E9)),
                                 3: 1 / (math.pi**1.5 * (math.erf(3.0) - 6 * _E9 / math.sqrt(math.pi)))},
-           0.8, "Monaghan 1992; thesis eq. 1.37 (with support 3h)", 1.5),
+           0.8, "Monaghan 1992; thesis eq. 1.37 (with support 3h)", 1.4, 1.1),
     Kernel("quadratic", 1, 2.0, {1: 1.0, 2: 2 / math.pi, 3: 5 / (4 * math.pi)},
-           1.2, "Johnson, Stryk & Beissel 1996; thesis eq. 1.38", 1.0),
+           1.2, "Johnson, Stryk & Beissel 1996; thesis eq. 1.38", 1.0, 1.5),
     Kernel("cubic", 2, 2.0, {1: 2 / 3, 2: 10 / (7 * math.pi), 3: 1 / math.pi},
-           1.2, "Monaghan & Lattanzio 1985; thesis eq. 1.39"),
+           1.2, "Monaghan & Lattanzio 1985; thesis eq. 1.39", 0.75, 2.0),
     Kernel("quintic", 3, 3.0, {1: 1 / 120, 2: 7 / (478 * math.pi), 3: 1 / (120 * math.pi)},
-           0.8, "Morris, Fox & Zhu 1997 quintic spline", 1.5),
+           0.8, "Morris, Fox & Zhu 1997 quintic spline", 1.5, 1.0),
     Kernel("wendland", 4, 2.0, {1: 3 / 4, 2: 7 / (4 * math.pi), 3: 21 / (16 * math.pi)},
-           1.2, "Wendland 1995 C2; thesis eq. 1.40 ('quintic')"),
+           1.2, "Wendland 1995 C2; thesis eq. 1.40 ('quintic')", 0.8, 1.5),
 ]}
 
 
