@@ -130,9 +130,11 @@ class System:
 
     def step(self, dt):
         """One kick-drift-kick step whose forces see the predicted end-of-step velocity
-        v_n + dt a_n, so the velocity update is Heun's (trapezoidal) rule, second order
-        also for the viscous term (plain KDK evaluates it at the half-step velocity and
-        is first order there)."""
+        v_n + dt a_n (a_n from the previous force pass), so the velocity update is the
+        trapezoidal rule v_{n+1} = v_n + dt (a_n + a_{n+1}) / 2, second order also for the
+        viscous term (plain KDK evaluates it at the half-step velocity and is first order
+        there). Reusing a_n makes it a two-step scheme, stable for |lambda| dt <= 1 (half
+        Heun's limit; the kernels' default dt_factor respect it, sph.kernels)."""
         n = self.n_fluid
         moved = equations.kick_drift(self.pos, self.vel, self.vforce, self.acc, n, dt,
                                      self.periods, self.nlist.reference)

@@ -29,15 +29,16 @@ class Kernel:
     # (README).
     h_over_dx: float
     source: str
-    # Default dt_factor. The step (sph.integrator) reuses the previous force pass's
-    # acceleration, a_{n+1} = f(v_n + dt a_n), v_{n+1} = v_n + dt (a_n + a_{n+1}) / 2, whose
-    # amplification for dv/dt = lambda v has a root -1 at lambda dt = -1: stable only for
-    # |lambda_max| dt <= 1 (Heun's own limit would be 2). The viscous lambda_max is about 1.5x
-    # larger in 3D than in 2D, so each default keeps |lambda_max| dt <= 0.93 at the kernel's
-    # 3D h/dx in the pipe (measured eigenvalue of the assembled viscous operator, README) and
-    # is then stable in 2D too (2D limits measured at 20 across: 2 gaussian and quintic, 1.5
-    # quadratic, 1 cubic and Wendland).
+    # Default dt_factor, per dimension. The step (sph.integrator) reuses the previous force
+    # pass's acceleration, a_{n+1} = f(v_n + dt a_n), v_{n+1} = v_n + dt (a_n + a_{n+1}) / 2,
+    # whose amplification for dv/dt = lambda v has a root -1 at lambda dt = -1: stable only
+    # for |lambda_max| dt <= 1. 2D (``dt_factor``): largest stable at 20 across 2 for
+    # gaussian and quintic (default 1.5), 1.5 for quadratic (default 1), 1 for cubic and
+    # Wendland (1.5 diverges; default 1). 3D (``dt_factor_3d``): the viscous lambda_max is
+    # about 1.5x larger, so each keeps |lambda_max| dt <= 0.93 at the kernel's 3D h/dx in the
+    # pipe (eigenvalue of the assembled viscous operator, README).
     dt_factor: float = 1.0
+    dt_factor_3d: float = 1.0
     # Default h/dx in 3D. On the pipe's ring layout (x-planes dx apart, rings dx apart) part
     # of the viscous operator's quadrature error does not fall with resolution at fixed h/dx;
     # the scalar trace correction removes its trace only. For cubic and Wendland it is the
@@ -48,6 +49,9 @@ class Kernel:
     # 0.05, 0.06 % at 10, 20, 40 across) and converges at 1.1 dx (0.06, 0.009 %). Measured
     # with the assembled viscous operator and confirmed by runs (README). None = 3 dx / support.
     h_over_dx_3d: float | None = None
+
+    def default_dt_factor(self, dim: int) -> float:
+        return self.dt_factor if dim < 3 else self.dt_factor_3d
 
     def default_h_over_dx(self, dim: int) -> float:
         if dim < 3:
@@ -83,15 +87,20 @@ KERNELS = {k.name: k for k in [
     Kernel("gaussian", 0, 3.0, {1: 1 / (math.sqrt(math.pi) * math.erf(3.0)),
                                 2: 1 / (math.pi * (1 - _E9)),
                                 3: 1 / (math.pi**1.5 * (math.erf(3.0) - 6 * _E9 / math.sqrt(math.pi)))},
-           0.8, "Monaghan 1992; thesis eq. 1.37 (with support 3h)", 1.4, 1.1),
+           0.8, "Monaghan 1992; thesis eq. 1.37 (with support 3h)",
+           dt_factor=1.5, dt_factor_3d=1.4, h_over_dx_3d=1.1),
     Kernel("quadratic", 1, 2.0, {1: 1.0, 2: 2 / math.pi, 3: 5 / (4 * math.pi)},
-           1.2, "Johnson, Stryk & Beissel 1996; thesis eq. 1.38", 1.0, 1.5),
+           1.2, "Johnson, Stryk & Beissel 1996; thesis eq. 1.38",
+           dt_factor=1.0, dt_factor_3d=1.0, h_over_dx_3d=1.5),
     Kernel("cubic", 2, 2.0, {1: 2 / 3, 2: 10 / (7 * math.pi), 3: 1 / math.pi},
-           1.2, "Monaghan & Lattanzio 1985; thesis eq. 1.39", 0.75, 2.0),
+           1.2, "Monaghan & Lattanzio 1985; thesis eq. 1.39",
+           dt_factor=1.0, dt_factor_3d=0.75, h_over_dx_3d=2.0),
     Kernel("quintic", 3, 3.0, {1: 1 / 120, 2: 7 / (478 * math.pi), 3: 1 / (120 * math.pi)},
-           0.8, "Morris, Fox & Zhu 1997 quintic spline", 1.5, 1.0),
+           0.8, "Morris, Fox & Zhu 1997 quintic spline",
+           dt_factor=1.5, dt_factor_3d=1.5, h_over_dx_3d=1.0),
     Kernel("wendland", 4, 2.0, {1: 3 / 4, 2: 7 / (4 * math.pi), 3: 21 / (16 * math.pi)},
-           1.2, "Wendland 1995 C2; thesis eq. 1.40 ('quintic')", 0.8, 1.5),
+           1.2, "Wendland 1995 C2; thesis eq. 1.40 ('quintic')",
+           dt_factor=1.0, dt_factor_3d=0.8, h_over_dx_3d=1.5),
 ]}
 
 

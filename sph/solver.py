@@ -29,7 +29,7 @@ def plan(params: dict) -> dict:
     force = max(abs(f) for f in g["body_force"])
     v_ref = g["reference_speed"]
     c0 = p["sound_speed_factor"] * v_ref
-    dt_factor = p["dt_factor"] if p["dt_factor"] is not None else kernel.dt_factor
+    dt_factor = p["dt_factor"] if p["dt_factor"] is not None else kernel.default_dt_factor(g["dim"])
     dt_max = stable_time_step(g["h"], c0, v_ref, force, p["viscosity"], dt_factor)
     budget.check_steps(params or {}, p, dt_max)  # refuses before the counts below overflow
     steps_per_output = max(1, math.ceil(p["output_interval"] / dt_max * (1 - 1e-12)))
