@@ -107,7 +107,7 @@ def memory_bytes(info: dict[str, Any]) -> float:
 
 def neighbours_per_particle(info: dict[str, Any]) -> float:
     """Neighbours within the search radius (support + Verlet skin) of a fluid particle."""
-    radius = info["support_radius"] / info["dx"] + info["params"]["neighbour_skin"]
+    radius = info["support_radius"] / info["dx"] + info["neighbour_skin"]
     return 4.0 / 3.0 * math.pi * radius**3 if info.get("dim", 2) == 3 else math.pi * radius**2
 
 

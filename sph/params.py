@@ -192,7 +192,8 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
     _P("speed_bound", 10.0, "-", float, "diverged when a particle speed exceeds this "
        "x the reference speed (see sound_speed_factor)",
        1.0, 1e9),
-    _P("neighbour_skin", 0.5, "-", float, "Verlet-list skin / particle spacing", 0.0, 5.0),
+    _P("neighbour_skin", None, "-", float, "Verlet-list skin / particle spacing (null = 0.5 "
+       "in 2D, 0.25 in 3D)", 0.0, 5.0, nullable=True),
     _P("threads", 1, "-", int, "threads for the particle loops", 1, 256, physics=False),
     _P("max_memory_mb", None, "MB", float, "refuse the case before any work if its memory "
        "estimate exceeds this (null = the memory available on this machine; see sph.budget)",

@@ -98,7 +98,7 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         gamma=p["gamma"], tait=tait, alpha=p["artificial_viscosity"],
         summation=info["density_method"] == "summation",
         wall_model=equations.WALL_MODELS[p["wall_velocity"]],
-        skin=p["neighbour_skin"] * scene.sizes["dx"], corrected=p["laplacian_correction"],
+        skin=info["neighbour_skin"] * scene.sizes["dx"], corrected=p["laplacian_correction"],
         shift_coefficient=p["shifting_coefficient"] if info["shifting_on"] else 0.0,
         shift_speed=scene.reference_speed, delta=info["density_diffusion_delta"],
         dx=scene.sizes["dx"])
@@ -206,8 +206,10 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         if info["shifting_on"] else "none", density_diffusion=info["density_diffusion_delta"],
         wall_seconds=clock.perf_counter() - started, params_hash=parameter_hash(p))
     sizes = scene.sizes
-    resolved = dict(p, density_method=info["density_method"], particles=p["particles"] or system.n_fluid,
+    resolved = dict(p, density_method=info["density_method"],
+                    particles=p["particles"] or system.n_fluid,
                     particles_across=sizes["particles_across"],
+                    neighbour_skin=info["neighbour_skin"],
                     h_over_dx=sizes["h"] / sizes["dx"], smoothing_length=sizes["h"],
                     body_force=scene.body_force[0], dt_factor=info["dt_factor"],
                     wall_layers=sizes["wall_layers"],

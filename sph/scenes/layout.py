@@ -24,12 +24,15 @@ def spacing(p: dict, extent: float, cells: float | None = None, dim: int = 2) ->
     dx = extent / across
     h_over_dx = p["h_over_dx"] if p["h_over_dx"] is not None else kernel.default_h_over_dx(dim)
     h = p["smoothing_length"] if p["smoothing_length"] is not None else h_over_dx * dx
+    # candidates grow as (1 + skin / support)^dim: a thinner skin in 3D (pipe at 20 across,
+    # one thread: 11.2 s with 0.5 dx, 9.4 s with 0.25 dx; same errors, one rebuild)
+    skin = p["neighbour_skin"] if p["neighbour_skin"] is not None else (0.5 if dim < 3 else 0.25)
     return dict(dx=dx, h=h, h_over_dx=h / dx, support_radius=kernel.support * h,
-                particles_across=across)
+                particles_across=across, neighbour_skin=skin)
 
 
 def search_radius(p: dict, g: dict) -> float:
-    return g["support_radius"] + p["neighbour_skin"] * g["dx"]
+    return g["support_radius"] + g["neighbour_skin"] * g["dx"]
 
 
 def periodic_cells(p: dict, g: dict, per_layer: int = 1) -> int:

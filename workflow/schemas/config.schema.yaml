@@ -517,11 +517,14 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: Verlet-list skin / particle spacing [-]
-                  type: number
+                  description: Verlet-list skin / particle spacing (null = 0.5 in 2D, 0.25 in 3D) [-]
+                  type:
+                  - number
+                  - 'null'
                   minimum: 0.0
                   maximum: 5.0
-                description: 'values to sweep: Verlet-list skin / particle spacing [-]'
+                description: 'values to sweep: Verlet-list skin / particle spacing (null = 0.5 in 2D,
+                  0.25 in 3D) [-]'
               max_memory_mb:
                 type: array
                 minItems: 1
@@ -829,8 +832,10 @@ properties:
                 minimum: 1.0
                 maximum: 1000000000.0
               neighbour_skin:
-                description: Verlet-list skin / particle spacing [-]
-                type: number
+                description: Verlet-list skin / particle spacing (null = 0.5 in 2D, 0.25 in 3D) [-]
+                type:
+                - number
+                - 'null'
                 minimum: 0.0
                 maximum: 5.0
               max_memory_mb:
