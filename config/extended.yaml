@@ -62,7 +62,7 @@ studies:
     case_notebooks: false
 
   tradeoff_couette:
-    description: "Speed against accuracy, start-up Couette flow: five kernels x 10/20/40 particles across, to steady state (nu t / D^2 = 1)"
+    description: "Speed against accuracy, start-up Couette flow: five kernels x 10/20/40 particles across, at nu t / D^2 = 0.1 (the start-up; at steady state the linear profile is exact for the wall model and the error sits at a ~0.01 % floor set by the rows sliding past each other)"
     analysis: tradeoff
     grid:
       kernel: [gaussian, quadratic, cubic, quintic, wendland]
@@ -70,8 +70,8 @@ studies:
     fixed:
       scene: couette
       length_ratio: 0
-      t_end: 1.0
-      output_interval: 0.02
+      t_end: 0.1
+      output_interval: 0.01
     case_notebooks: false
 
   # ---- planar channel against round pipe (the thesis's model against the real pipe) ----

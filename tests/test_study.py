@@ -253,3 +253,19 @@ def test_python_m_sph_study_entry_points():
                                env=env, check=True)
     assert "mem_mb" in resources.stdout and "runtime" in resources.stdout
     assert "RuntimeWarning" not in resources.stderr
+
+
+def test_tables_of_a_scene_without_profile_keep_its_own_series(tmp_path):
+    """Taylor-Green: no profile (error_thesis all NaN) and scene series of its own."""
+    from sph import io
+    from sph.study import tables
+
+    ds = sph.run(dict(scene="taylor_green", particles_across=16, v0=1e-3, diameter=0.1,
+                      t_end=4.0, output_interval=2.0))
+    path = io.write_dataset(ds, tmp_path / "tg.nc")
+    cases, timeseries = tables.aggregate({"tg": path})
+    assert np.isfinite(cases.loc[0, "error_decay_final"])
+    assert "error_l1_speed" in timeseries and len(timeseries) == 2
+    study_ds = tables.study_dataset(cases, timeseries, "tg")
+    assert study_ds["error_thesis"].shape == (1, 2) and np.isnan(study_ds["error_thesis"]).all()
+    assert np.isfinite(study_ds["error_l2"]).all()

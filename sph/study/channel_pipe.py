@@ -196,10 +196,15 @@ def profile_figure(case_files: Mapping[str, str | Path], table: pd.DataFrame):
         coordinate = ds["velocity_profile"].dims[-1]
         x = ds[coordinate].values / (float(ds.attrs["diameter"]) / 2)
         centre = float(part.steady_centre_exact.iloc[0])
-        ax.plot(x, ds["velocity_profile_exact"].values[-1] / centre, "-", lw=1.2,
+        exact = ds["velocity_profile_exact"].values[-1] / centre
+        numeric = ds["velocity_profile"].values[-1] / centre
+        if coordinate == "r":  # mirrored, to lie over the channel's -d..d
+            x = np.concatenate([-x[::-1], x])
+            exact = np.concatenate([exact[::-1], exact])
+            numeric = np.concatenate([numeric[::-1], numeric])
+        ax.plot(x, exact, "-" if scene == "pipe" else "--", lw=1.2,
                 label=f"{scene}: exact ({coordinate})")
-        ax.plot(x, ds["velocity_profile"].values[-1] / centre, marker, ms=4, mfc="none",
-                label=f"{scene}: SPH")
+        ax.plot(x, numeric, marker, ms=4, mfc="none", label=f"{scene}: SPH")
     ax.set(xlabel="y / d (channel), r / R (pipe)", ylabel="u / steady centre-line u",
            title="Final profile shape, same v0")
     ax.legend(fontsize=8)
@@ -216,13 +221,16 @@ def centreline_figure(case_files: Mapping[str, str | Path], table: pd.DataFrame)
         for _, row in _finest(table[table.forcing == forcing]).iterrows():
             ds = load_case(case_files[row.case])
             series = centre_series(ds)
-            v0 = float(ds.attrs["v0"])
+            v0, nu = float(ds.attrs["v0"]), float(ds.attrs["viscosity"])
             t = np.linspace(0, series["time"][-1], 200)
-            exact = exact_centreline(row.scene, t, row.diameter, float(ds.attrs["viscosity"]),
-                                     row.body_force)
+            exact = exact_centreline(row.scene, t, row.diameter, nu, row.body_force)
             line, = ax.plot(t, exact / v0, "-", lw=1.2, label=f"{row.scene}: exact")
-            ax.plot(series["time"][::3], series["sph"][::3] / v0, "o", ms=3, mfc="none",
-                    color=line.get_color(), label=f"{row.scene}: SPH centre bin")
+            # the centre bin's SPH mean, carried to the axis by the exact axis/bin ratio
+            axis = exact_centreline(row.scene, series["time"], row.diameter, nu, row.body_force)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                numeric = series["sph"] * axis / series["exact"]
+            ax.plot(series["time"][::3], numeric[::3] / v0, "o", ms=3, mfc="none",
+                    color=line.get_color(), label=f"{row.scene}: SPH")
         ax.set(xlabel="t [s]", title="same body force (thesis)" if forcing == "thesis"
                else "same centre-line velocity v0")
         ax.legend(fontsize=8)

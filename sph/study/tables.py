@@ -64,6 +64,13 @@ def _final_and_mean(series: np.ndarray) -> tuple[float, float]:
     return float(series[-1]), float(finite.mean())
 
 
+def scene_series(ds: xr.Dataset) -> list[str]:
+    """Time series a scene records beside the common ones (error_decay, flux_ratio, ...)."""
+    common = {*METRICS, "mean_velocity_x", "max_density_deviation"}
+    return sorted(name for name, var in ds.data_vars.items()
+                  if var.dims == ("time",) and name not in common)
+
+
 def summarize_case(ds: xr.Dataset, case: str, grid_keys: Iterable[str] = ()) -> dict[str, Any]:
     """One row for the case table: grid values first, then the outcome, the
     errors at the last output and averaged over output times, the cost, then
@@ -81,6 +88,8 @@ def summarize_case(ds: xr.Dataset, case: str, grid_keys: Iterable[str] = ()) -> 
     for metric in METRICS:
         values = ds[metric].values.astype(float) if metric in ds else np.zeros(0)
         row[f"{metric}_final"], row[f"{metric}_mean"] = _final_and_mean(values)
+    for name in scene_series(ds):  # the scene's own (Taylor-Green decay, pipe flux, ...)
+        row[f"{name}_final"], row[f"{name}_mean"] = _final_and_mean(ds[name].values.astype(float))
     row.update(wall_seconds=_number(attrs.get("wall_seconds")),
                steps=int(_number(attrs.get("steps"), 0)),
                fluid_particles=int(_number(attrs.get("fluid_particles"), 0)),
@@ -108,7 +117,7 @@ def timeseries_rows(ds: xr.Dataset, case: str, grid_keys: Iterable[str] = ()) ->
         row = {"case": case, **grid_values, "status": status, "time": float(time)}
         for metric in METRICS:
             row[metric] = float(ds[metric].values[index]) if metric in ds else float("nan")
-        for extra in ("mean_velocity_x", "max_density_deviation"):
+        for extra in ("mean_velocity_x", "max_density_deviation", *scene_series(ds)):
             if extra in ds:
                 row[extra] = float(ds[extra].values[index])
         rows.append(row)
@@ -151,11 +160,13 @@ def study_dataset(cases: pd.DataFrame, timeseries: pd.DataFrame,
             data[column] = ("case", values.to_numpy())
     ds = xr.Dataset(data, coords={"case": table.index.to_numpy(dtype=str)})
     if len(timeseries):
+        times = np.sort(timeseries["time"].unique()).astype(float)
         for metric in METRICS:
             grid = timeseries.pivot_table(index="case", columns="time", values=metric,
-                                          aggfunc="first")
-            ds[metric] = (("case", "time"), grid.reindex(table.index).to_numpy(float))
-            ds = ds.assign_coords(time=("time", grid.columns.to_numpy(float)))
+                                          aggfunc="first", dropna=False)
+            grid = grid.reindex(index=table.index, columns=times)  # all-NaN metrics too
+            ds[metric] = (("case", "time"), grid.to_numpy(float))
+        ds = ds.assign_coords(time=("time", times))
     for name in ds.variables:
         if name in _UNITS:
             ds[name].attrs["units"] = _UNITS[name]
