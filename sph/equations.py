@@ -104,13 +104,18 @@ def summation_density(pos, n_fluid, offsets, neighbours, mass, kcode, h, sigma, 
 
 
 @njit(parallel=True, cache=True)
-def continuity_rate(pos, vel, n_fluid, offsets, neighbours, mass, wall_velocity, kcode, h,
-                    sigma, support, periods, drho):
+def continuity_rate(pos, vel, rho, n_fluid, offsets, neighbours, mass, wall_velocity, kcode, h,
+                    sigma, support, periods, delta, c0, drho):
     """drho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab (Monaghan 1992); a wall neighbour
-    moves with its wall surface (Adami et al. 2012)."""
+    moves with its wall surface (Adami et al. 2012). With ``delta`` > 0 the density
+    diffusion of Molteni & Colagrossi 2009 (sph.regularisation.density_diffusion) is added
+    in the same pass over the neighbours."""
     norm = kernel_norm(sigma, h, periods) / h
+    scale = 2.0 * delta * h * c0
+    diffuse = delta > 0.0
     for a in prange(n_fluid):
         total = 0.0
+        diffusion = 0.0
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
             rx, ry, rz, r = separation(pos, a, b, periods)
@@ -122,10 +127,12 @@ def continuity_rate(pos, vel, n_fluid, offsets, neighbours, mass, wall_velocity,
                     w = b - n_fluid
                     vx, vy, vz = (wall_velocity[w, 0], wall_velocity[w, 1],
                                   third(wall_velocity, w, periods))
-                f = mass[b] * norm * shape_derivative(kcode, q) / r
-                total += f * ((vel[a, 0] - vx) * rx + (vel[a, 1] - vy) * ry
-                              + (third(vel, a, periods) - vz) * rz)
-        drho[a] = total
+                dw = norm * shape_derivative(kcode, q) / r
+                total += mass[b] * dw * ((vel[a, 0] - vx) * rx + (vel[a, 1] - vy) * ry
+                                         + (third(vel, a, periods) - vz) * rz)
+                if diffuse and b < n_fluid:
+                    diffusion += mass[b] / rho[b] * (rho[a] - rho[b]) * dw
+        drho[a] = total + scale * diffusion
 
 
 @njit(parallel=True, cache=True)

@@ -144,13 +144,12 @@ class System:
             self.shift_particles(dt)
         if not self.summation:
             nl = self.nlist
-            equations.continuity_rate(self.pos, self.vel, n, nl.offsets, nl.neighbours,
-                                      self.mass, self.wall_velocity, *self._common(), self.drho)
+            equations.continuity_rate(self.pos, self.vel, self.rho, n, nl.offsets,
+                                      nl.neighbours, self.mass, self.wall_velocity,
+                                      *self._common(), self.delta, self.c0, self.drho)
+            self.calls["continuity_rate"] += 1
             if self.delta > 0.0:
-                regularisation.density_diffusion(self.pos, self.rho, self.mass, n, nl.offsets,
-                                                 nl.neighbours, *self._common(), self.delta,
-                                                 self.c0, self.drho)
-                self.calls["density_diffusion"] += 1
+                self.calls["density_diffusion"] += 1  # fused into continuity_rate
             self.rho[:n] += dt * self.drho[:n]
         self.compute_forces()
         equations.kick(self.vel, self.acc, n, 0.5 * dt)

@@ -53,23 +53,46 @@ def shift_displacement(pos, vel, rho, mass, n_fluid, offsets, neighbours, wall_n
     dim = len(periods)
     inv_h = 1.0 / h
     for a in prange(n_fluid):
+        # one pass: the concentration gradient and, with ``gradients``, grad u and grad rho
         gx = 0.0
         gy = 0.0
         gz = 0.0
+        g00 = g01 = g02 = g10 = g11 = g12 = g20 = g21 = g22 = 0.0
+        r0 = r1 = r2 = 0.0
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
             rx, ry, rz, r = separation(pos, a, b, periods)
             q = r * inv_h
             if q >= support or r == 0.0:
                 continue
-            vb = fluid_volume if fluid_volume > 0.0 else mass[b] / rho[b]
-            f = vb * norm * shape_derivative(kcode, q) / r
+            base = norm * shape_derivative(kcode, q) / r
+            vb = mass[b] / rho[b]
+            f = (fluid_volume if fluid_volume > 0.0 else vb) * base
             if tensile:
                 ratio = norm_w * shape(kcode, q) / w_dx
                 f *= 1.0 + TENSILE_R * ratio ** TENSILE_N
             gx += f * rx
             gy += f * ry
             gz += f * rz
+            if gradients:
+                fb = vb * base
+                wx, wy, wz = fb * rx, fb * ry, fb * rz
+                du0 = vel[b, 0] - vel[a, 0]
+                du1 = vel[b, 1] - vel[a, 1]
+                du2 = third(vel, b, periods) - third(vel, a, periods)
+                g00 += du0 * wx
+                g01 += du0 * wy
+                g02 += du0 * wz
+                g10 += du1 * wx
+                g11 += du1 * wy
+                g12 += du1 * wz
+                g20 += du2 * wx
+                g21 += du2 * wy
+                g22 += du2 * wz
+                d = rho[b] - rho[a]
+                r0 += d * wx
+                r1 += d * wy
+                r2 += d * wz
         sx, sy, sz = -coefficient * gx, -coefficient * gy, -coefficient * gz
         length = math.sqrt(sx * sx + sy * sy + sz * sz)
         if length > cap:
@@ -94,34 +117,7 @@ def shift_displacement(pos, vel, rho, mass, n_fluid, offsets, neighbours, wall_n
         dr[a, 1] = sy
         if dim == 3:
             dr[a, 2] = sz
-        if gradients:
-            # grad f_a as a (dim x dim) and a vector, then the Taylor step along dr_a
-            g00 = g01 = g02 = g10 = g11 = g12 = g20 = g21 = g22 = 0.0
-            r0 = r1 = r2 = 0.0
-            for k in range(offsets[a], offsets[a + 1]):
-                b = neighbours[k]
-                rx, ry, rz, r = separation(pos, a, b, periods)
-                q = r * inv_h
-                if q >= support or r == 0.0:
-                    continue
-                f = mass[b] / rho[b] * norm * shape_derivative(kcode, q) / r
-                wx, wy, wz = f * rx, f * ry, f * rz
-                du0 = vel[b, 0] - vel[a, 0]
-                du1 = vel[b, 1] - vel[a, 1]
-                du2 = third(vel, b, periods) - third(vel, a, periods)
-                g00 += du0 * wx
-                g01 += du0 * wy
-                g02 += du0 * wz
-                g10 += du1 * wx
-                g11 += du1 * wy
-                g12 += du1 * wz
-                g20 += du2 * wx
-                g21 += du2 * wy
-                g22 += du2 * wz
-                d = rho[b] - rho[a]
-                r0 += d * wx
-                r1 += d * wy
-                r2 += d * wz
+        if gradients:  # the Taylor step along dr_a
             du[a, 0] = g00 * sx + g01 * sy + g02 * sz
             du[a, 1] = g10 * sx + g11 * sy + g12 * sz
             if dim == 3:
