@@ -202,7 +202,8 @@ def quadratic_difference(du, g, depth_a, depth_b, curvature):
 @njit(parallel=True, cache=True, fastmath=PAIR_MATH)
 def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighbours,
                   wall_normal, wall_distance, wall_velocity, wall_curvature, wall_axis, kcode, h, sigma, support, periods,
-                  nu, eta2, force, alpha, c0, wall_model, beta_max, correction, moment, acc):
+                  nu, eta2, force, alpha, c0, wall_model, beta_max, correction, moment,
+                  smoothing_c, viscous_prev, viscous_out, acc):
     """Pressure gradient, laminar viscosity, artificial viscosity and body force.
 
     Pressure: -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab (thesis eq. 1.36).
@@ -223,6 +224,11 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
     equals 1 for an exact quadrature of the kernel (the trace of the Laplacian
     renormalisation of Fatehi & Manzari 2011). ``moment`` is written for the next step;
     an all-ones ``correction`` switches the correction off.
+    Smoothing correction (``smoothing_c`` = c > 0, fluid pairs only): the kernel Laplacian
+    L_h has the symbol -k^2 (1 - c k^2 + O(h^4)), so L = L_h - c L_h^2 to fourth order
+    (the modified-equation / Richardson argument); the viscous acceleration gets
+    -c L_h(f) with f = nu L_h u of the previous force pass (``viscous_prev``, one step
+    old), and this pass's nu L_h u is written to ``viscous_out``.
     """
     norm = kernel_norm(sigma, h, periods) / h
     inv_h = 1.0 / h
@@ -240,6 +246,17 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
         pa = p_over_rho2[a]
         inv_rho_a = inv_rho[a]
         ca = correction[a]
+        lx = 0.0
+        ly = 0.0
+        lz = 0.0
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
+        smooth = smoothing_c > 0.0
+        if smooth:
+            fa0 = viscous_prev[a, 0]
+            fa1 = viscous_prev[a, 1]
+            fa2 = third(viscous_prev, a, periods)
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
             rx, ry, rz, r = separation(pos, a, b, periods)
@@ -298,9 +315,17 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
                         vz = quadratic_difference(duz, gz, depth_a, depth_b, curvature)
             pressure = -mb * (pa + p_over_rho2[b]) * dwdr / r
             viscous = mb * scale * nu * (inv_rho_a + inv_rho[b]) * smoothed
-            ax += pressure * rx + viscous * vx
-            ay += pressure * ry + viscous * vy
-            az += pressure * rz + viscous * vz
+            ax += pressure * rx
+            ay += pressure * ry
+            az += pressure * rz
+            lx += viscous * vx
+            ly += viscous * vy
+            lz += viscous * vz
+            if smooth and b < n_fluid:
+                operator = mb * scale * (inv_rho_a + inv_rho[b]) * smoothed
+                sx += operator * (fa0 - viscous_prev[b, 0])
+                sy += operator * (fa1 - viscous_prev[b, 1])
+                sz += operator * (fa2 - third(viscous_prev, b, periods))
             if alpha > 0.0:
                 vr = vx * rx + vy * ry + vz * rz
                 if vr < 0.0:
@@ -310,10 +335,15 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
                     ax += f * rx
                     ay += f * ry
                     az += f * rz
-        acc[a, 0] = force[0] + ax
-        acc[a, 1] = force[1] + ay
+        acc[a, 0] = force[0] + ax + lx - smoothing_c * sx
+        acc[a, 1] = force[1] + ay + ly - smoothing_c * sy
         if three:
-            acc[a, 2] = force[-1] + az
+            acc[a, 2] = force[-1] + az + lz - smoothing_c * sz
+        if smooth:
+            viscous_out[a, 0] = lx
+            viscous_out[a, 1] = ly
+            if three:
+                viscous_out[a, 2] = lz
         moment[a] = inv_dim * second_moment
 
 

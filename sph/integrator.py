@@ -59,6 +59,7 @@ class System:
     shift_speed: float = 0.0  # U, the reference speed of the shifting diffusivity
     delta: float = 0.0  # density diffusion coefficient (continuity density; 0 = off)
     dx: float = 0.0  # mean particle spacing, m
+    smoothing_c: float = 0.0  # c of the viscous smoothing correction L_h - c L_h^2, m^2 (0 = off)
     nlist: neighbours.NeighbourList | None = None
     rebuilds: int = 0
     mass_iterations: int = 0  # of the consistent-mass start (0 = masses as built)
@@ -81,6 +82,8 @@ class System:
         self.shift = np.zeros((self.n_fluid, dim))
         self.shift_du = np.zeros((self.n_fluid, dim))
         self.shift_drho = np.zeros(self.n_fluid)
+        self.viscous = np.zeros((self.n_fluid if self.smoothing_c > 0.0 else 1, dim))
+        self.viscous_next = np.zeros_like(self.viscous)
 
     @property
     def n_total(self) -> int:
@@ -123,8 +126,11 @@ class System:
                                 self.wall_normal, self.wall_distance, self.wall_velocity,
                                 self.wall_curvature, self.wall_axis, *self._common(), self.nu, self.eta2, self.force, self.alpha,
                                 self.c0, self.wall_model, WALL_BETA_MAX, self.correction,
-                                self.moment, self.acc)
+                                self.moment, self.smoothing_c, self.viscous,
+                                self.viscous_next, self.acc)
         self.calls["accelerations"] += 1
+        if self.smoothing_c > 0.0:
+            self.viscous, self.viscous_next = self.viscous_next, self.viscous
         if self.corrected:
             np.divide(1.0, self.moment[: self.n_fluid], out=self.correction[: self.n_fluid])
 

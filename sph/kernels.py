@@ -171,3 +171,19 @@ def shape_derivative(code, q):
     # d/dq (1 - q/2)^4 (2q + 1) = -5 q (1 - q/2)^3
     t = 1.0 - 0.5 * q
     return -5.0 * q * t * t * t
+
+
+def smoothing_coefficient(kcode: int, h: float, support: float, dim: int) -> float:
+    """c of the kernel Laplacian's leading error, symbol -k^2 (1 - c k^2): for the pair
+    operator sum_b V_b G(r) (u_a - u_b) with G ~ W'(r)/r, the Taylor expansion of
+    1 - cos(k.x) gives c = <cos^4>/(12 <cos^2>) I_4 / I_2, I_n = int W'(r) r^(n-1) dV
+    (<cos^4>/<cos^2> = 3/4 in 2D, 3/5 in 3D), in m^2."""
+    import numpy as np
+
+    q = (np.arange(4000) + 0.5) / 4000 * support
+    dw = np.array([float(shape_derivative(kcode, x)) for x in q])
+    measure = q ** (dim - 1)  # dV ~ r^(dim-1) dr; the constants cancel in the ratio
+    i4 = np.sum(dw * q**3 * measure)
+    i2 = np.sum(dw * q * measure)
+    ratio = 0.75 if dim == 2 else 0.6
+    return float(ratio / 12.0 * i4 / i2 * h * h)

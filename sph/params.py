@@ -141,6 +141,11 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        exclusive_minimum=True),
     _P("laplacian_correction", True, "-", bool, "scale the viscous term so the kernel's "
        "discrete second moment is exact (see README 'Accuracy')"),
+    _P("smoothing_correction", "auto", "-", str, "fourth-order viscous term L_h - c L_h^2 "
+       "(c from the kernel's moments, the one-step-old L_h u; fluid pairs only, see "
+       "sph.equations.accelerations): auto = on where the scene asks for it (taylor_green: "
+       "the kernel Laplacian is 0.64 % weak for its mode at 50 across), off elsewhere",
+       choices=("auto", "none", "on")),
     _P("wall_velocity", "quadratic", "-", str, "wall-particle velocity for the viscous term: "
        "wall-normal quadratic extrapolation with the curvature the momentum balance gives at "
        "a no-slip wall (see sph.equations), "

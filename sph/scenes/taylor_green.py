@@ -43,7 +43,10 @@ def geometry(p: dict) -> dict:
              body_force=(0.0, 0.0), reference_speed=p["v0"],
              # what the auto settings choose here: continuity density (the vortex starts
              # with its pressure field) and shifting (its particles leave any lattice)
-             auto={"density_method": "continuity", "shifting": True})
+             # and the viscous smoothing correction (the kernel Laplacian is 0.64 % weak
+             # for the vortex's mode at 50 across, h = 1.3 dx: most of its decay error)
+             auto={"density_method": "continuity", "shifting": True,
+                   "smoothing_correction": True})
     g["neighbours_estimate"] = layout.neighbours_estimate(g, 2)
     return g
 
