@@ -228,7 +228,9 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
     L_h has the symbol -k^2 (1 - c k^2 + O(h^4)), so L = L_h - c L_h^2 to fourth order
     (the modified-equation / Richardson argument); the viscous acceleration gets
     -c L_h(f) with f = nu L_h u of the previous force pass (``viscous_prev``, one step
-    old), and this pass's nu L_h u is written to ``viscous_out``.
+    old), and this pass's nu L_h u is written to ``viscous_out``. ``viscous_prev`` None
+    switches it off in a separate compilation (numba prunes the ``is None`` branches), so
+    the uncorrected loop is the same machine code as without the correction.
     """
     norm = kernel_norm(sigma, h, periods) / h
     inv_h = 1.0 / h
@@ -252,8 +254,8 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
         sx = 0.0
         sy = 0.0
         sz = 0.0
-        smooth = smoothing_c > 0.0
-        if smooth:
+        fa0 = fa1 = fa2 = 0.0
+        if viscous_prev is not None:
             fa0 = viscous_prev[a, 0]
             fa1 = viscous_prev[a, 1]
             fa2 = third(viscous_prev, a, periods)
@@ -315,13 +317,14 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
                         vz = quadratic_difference(duz, gz, depth_a, depth_b, curvature)
             pressure = -mb * (pa + p_over_rho2[b]) * dwdr / r
             viscous = mb * scale * nu * (inv_rho_a + inv_rho[b]) * smoothed
-            ax += pressure * rx
-            ay += pressure * ry
-            az += pressure * rz
-            lx += viscous * vx
-            ly += viscous * vy
-            lz += viscous * vz
-            if smooth and b < n_fluid:
+            ax += pressure * rx + viscous * vx
+            ay += pressure * ry + viscous * vy
+            az += pressure * rz + viscous * vz
+            if viscous_prev is not None:
+                lx += viscous * vx
+                ly += viscous * vy
+                lz += viscous * vz
+            if viscous_prev is not None and b < n_fluid:
                 operator = mb * scale * (inv_rho_a + inv_rho[b]) * smoothed
                 sx += operator * (fa0 - viscous_prev[b, 0])
                 sy += operator * (fa1 - viscous_prev[b, 1])
@@ -335,11 +338,15 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
                     ax += f * rx
                     ay += f * ry
                     az += f * rz
-        acc[a, 0] = force[0] + ax + lx - smoothing_c * sx
-        acc[a, 1] = force[1] + ay + ly - smoothing_c * sy
+        acc[a, 0] = force[0] + ax
+        acc[a, 1] = force[1] + ay
         if three:
-            acc[a, 2] = force[-1] + az + lz - smoothing_c * sz
-        if smooth:
+            acc[a, 2] = force[-1] + az
+        if viscous_prev is not None:
+            acc[a, 0] -= smoothing_c * sx
+            acc[a, 1] -= smoothing_c * sy
+            if three:
+                acc[a, 2] -= smoothing_c * sz
             viscous_out[a, 0] = lx
             viscous_out[a, 1] = ly
             if three:

@@ -126,7 +126,8 @@ class System:
                                 self.wall_normal, self.wall_distance, self.wall_velocity,
                                 self.wall_curvature, self.wall_axis, *self._common(), self.nu, self.eta2, self.force, self.alpha,
                                 self.c0, self.wall_model, WALL_BETA_MAX, self.correction,
-                                self.moment, self.smoothing_c, self.viscous,
+                                self.moment, self.smoothing_c,
+                                self.viscous if self.smoothing_c > 0.0 else None,
                                 self.viscous_next, self.acc)
         self.calls["accelerations"] += 1
         if self.smoothing_c > 0.0:
