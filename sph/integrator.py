@@ -73,6 +73,7 @@ class System:
         self.vforce = self.vel.copy()
         self.p = np.zeros(n)
         self.drho = np.zeros(n)
+        self.drho_previous = None  # drho/dt of the previous step (the trapezoidal density)
         self.correction = np.ones(n)
         self.moment = np.ones(n)
         self.inv_rho = 1.0 / self.rho
@@ -151,19 +152,27 @@ class System:
             self.shift_particles(dt)
         if not self.summation:
             nl = self.nlist
-            equations.continuity_rate(self.pos, self.vel, self.rho, n, nl.offsets,
+            # the rate at the end of the step (drifted positions, predicted velocity), then
+            # the trapezoidal rule like the velocity's: rho_{n+1} = rho_n + dt (D_n + D_{n+1})/2.
+            # (The rate at x_{n+1} with v_{n+1/2} alone is first order in dt: at Re 100 it
+            # was most of the vortex's decay error at 32 across.)
+            equations.continuity_rate(self.pos, self.vforce, self.rho, n, nl.offsets,
                                       nl.neighbours, self.mass, self.wall_velocity,
                                       *self._common(), self.delta, self.c0, self.drho)
             self.calls["continuity_rate"] += 1
             if self.delta > 0.0:
                 self.calls["density_diffusion"] += 1  # fused into continuity_rate
-            self.rho[:n] += dt * self.drho[:n]
+            if self.drho_previous is None:
+                self.drho_previous = self.drho[:n].copy()
+            self.rho[:n] += 0.5 * dt * (self.drho_previous + self.drho[:n])
+            self.drho_previous[:] = self.drho[:n]
         self.compute_forces()
         equations.kick(self.vel, self.acc, n, 0.5 * dt)
 
     def shift_particles(self, dt):
         """delta-plus shifting with D = A h U dt and the Taylor correction of the velocity
-        (and of a continuity density); see sph.regularisation."""
+        (and of a continuity density); see sph.regularisation. With the smoothing
+        correction on (its nu L_h u at hand) the velocity's correction is second order."""
         n, nl = self.n_fluid, self.nlist
         coefficient = self.shift_coefficient * self.h * self.shift_speed * dt
         w_dx = regularisation.kernel_at_spacing(self, self.dx)
@@ -171,6 +180,13 @@ class System:
             self.pos, self.vforce, self.rho, self.mass, n, nl.offsets, nl.neighbours,
             self.wall_normal, self.wall_distance, *self._common(), coefficient, True, w_dx,
             0.05 * self.dx, 0.0, True, self.shift, self.shift_du, self.shift_drho)
+        if self.smoothing_c > 0.0:
+            # second-order Taylor term 1/2 dr dr : grad grad u, isotropic part
+            # |dr|^2 / (2 dim) lap u, with lap u = (nu L_h u) / nu of the last force pass:
+            # without it the shifted velocity is biased by O(|dr|^2) per step, an O(dt)
+            # error in total that kept the vortex's energy too high
+            r2 = np.einsum("ij,ij->i", self.shift, self.shift)
+            self.shift_du += (0.5 / (self.dim * self.nu)) * r2[:, None] * self.viscous
         self.vel[:n] += self.shift_du
         self.vforce[:n] += self.shift_du
         if not self.summation:

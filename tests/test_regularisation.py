@@ -157,8 +157,10 @@ def test_creeping_flow_on_a_lattice_runs_without_remedies_and_unchanged():
     info = solver.plan(CHANNEL)
     assert not info["shifting_on"] and not info["relaxation_on"]
     assert info["density_diffusion_delta"] == 0.0
+    assert not info["smoothing_correction_on"]
     default = sph.run(CHANNEL)
-    off = sph.run(dict(CHANNEL, shifting="none", relaxation="none"))
+    off = sph.run(dict(CHANNEL, shifting="none", relaxation="none",
+                       smoothing_correction="none"))
     assert np.array_equal(default["velocity_x"].values, off["velocity_x"].values)
     assert np.array_equal(default["error_l2"].values, off["error_l2"].values)
     assert default.attrs["shifting"] == "none" and default.attrs["relaxation"] == "none"
@@ -171,16 +173,78 @@ def test_auto_turns_the_remedies_on_where_a_case_needs_them():
     tg = solver.plan(BOX)
     assert tg["shifting_on"] and tg["density_method"] == "continuity"
     assert tg["density_diffusion_delta"] == 0.1
+    assert tg["smoothing_correction_on"]
+    assert not solver.plan(dict(CHANNEL, v0=0.1, jitter=0.1))["smoothing_correction_on"]
 
 
 def test_taylor_green_at_re_100_converges_with_the_defaults():
-    """Re 100 to t v0/L = 0.2 with the defaults (continuity density, delta-SPH, shifting).
-    Measured: error_l2 1.6 % / 0.71 % / 0.30 % and error_decay 2.3 % / 0.91 % / 0.44 %
-    at 16 / 32 / 64 across (order ~1.2: shifting and disorder make it first order)."""
-    def final(across):
-        ds = sph.run(dict(BOX, particles_across=across, t_end=20.0, output_interval=10.0))
+    """Re 100 to t v0/L = 0.2 with the defaults (continuity density, delta-SPH, shifting,
+    smoothing correction). Measured: error_l2 1.08 % / 0.57 % and error_decay 0.56 % /
+    0.43 % at 16 / 32 across; at 32 across the decay error is then the time step's
+    (half the default dt_factor: 0.23 %), so it converges in dt there."""
+    def final(across, **extra):
+        ds = sph.run(dict(BOX, particles_across=across, t_end=20.0, output_interval=10.0,
+                          **extra))
         assert ds.attrs["status"] == "completed"
         return float(ds["error_l2"].values[-1]), float(ds["error_decay"].values[-1])
     (l2_16, decay_16), (l2_32, decay_32) = final(16), final(32)
-    assert l2_32 < l2_16 / 1.8 and decay_32 < decay_16 / 2.0
-    assert l2_32 < 0.01 and decay_32 < 0.012
+    assert l2_32 < l2_16 / 1.8 and decay_32 < decay_16
+    assert l2_32 < 0.006 and decay_32 < 0.005
+    _, decay_32_half_dt = final(32, dt_factor=0.5 * solver.plan(dict(BOX))["dt_factor"])
+    assert decay_32_half_dt < decay_32 / 1.6
+
+
+@pytest.mark.parametrize("across", [25, 50])
+def test_smoothing_coefficient_is_the_lattice_laplacians_leading_error(across):
+    """On a lattice (h = 1.3 dx, quintic) the corrected Morris Laplacian of the Taylor-Green
+    mode is 0.64 % weak at 50 across; c k^2 from the kernel's moments predicts it, and
+    L_h - c L_h^2 leaves an error of fourth order (< 0.05 % at 25 across)."""
+    from sph import kernels
+    k = kernels.get("quintic")
+    dx = 1.0 / across
+    h = 1.3 * dx
+    reach = int(np.ceil(k.support * h / dx)) + 1
+    i, j = np.meshgrid(np.arange(-reach, reach + 1), np.arange(-reach, reach + 1))
+    x, y = i.ravel() * dx, j.ravel() * dx
+    r = np.hypot(x, y)
+    inside = (r > 0) & (r < k.support * h)
+    x, y, r = x[inside], y[inside], r[inside]
+    dwdr = k.sigma[2] / h**3 * np.array([float(kernels.shape_derivative(k.code, q))
+                                          for q in r / h])
+    weight = dx * dx * dwdr / r  # eta -> 0
+    moment = -np.sum(weight * r * r) / 2
+    wave = 2 * np.pi
+    symbol = 2 * np.sum(weight * (1 - np.cos(wave * x) * np.cos(wave * y))) / moment
+    exact = -2 * wave**2
+    c = kernels.smoothing_coefficient(k.code, h, k.support, 2)
+    assert abs((symbol / exact - 1) + c * 2 * wave**2) < 0.05 * c * 2 * wave**2
+    assert abs((symbol - c * symbol**2) / exact - 1) < 5e-4
+
+
+def test_smoothing_correction_vanishes_for_a_uniform_previous_viscous_field():
+    """-c L_h f is zero for a uniform f: the corrected forces equal the plain ones."""
+    system, _, _ = system_of(dict(BOX, smoothing_correction="on"))
+    c = system.smoothing_c
+    assert c > 0.0
+    system.viscous[:] = (5e-4, 7e-4)
+    system.compute_forces()  # swaps the buffers: system.viscous is now this pass's nu L_h u
+    corrected = system.acc.copy()
+    system.smoothing_c = 0.0
+    system.compute_forces()
+    assert np.allclose(corrected, system.acc, rtol=0, atol=1e-9 * np.abs(system.acc).max())
+    system.smoothing_c = c
+    system.viscous[:] = 0.0
+    system.viscous[0] = (1e-3, 0.0)  # a peak: the correction acts on it and its neighbours
+    system.compute_forces()
+    assert not np.allclose(corrected, system.acc)
+
+
+def test_smoothing_correction_reduces_the_taylor_green_decay_error():
+    """Re 100, 24 across, t v0/L = 0.4: the decay error with and without the correction."""
+    def decay(mode):
+        ds = sph.run(dict(BOX, particles_across=24, t_end=40.0, output_interval=20.0,
+                          smoothing_correction=mode))
+        assert ds.attrs["status"] == "completed"
+        return float(ds["error_decay"].values[-1]), float(ds["error_l2"].values[-1])
+    (d_on, l2_on), (d_off, l2_off) = decay("auto"), decay("none")
+    assert d_on < 0.5 * d_off and l2_on < l2_off
