@@ -105,17 +105,23 @@ def summation_density(pos, n_fluid, offsets, neighbours, mass, kcode, h, sigma, 
 
 @njit(parallel=True, cache=True)
 def continuity_rate(pos, vel, rho, n_fluid, offsets, neighbours, mass, wall_velocity, kcode, h,
-                    sigma, support, periods, delta, c0, drho):
+                    sigma, support, periods, delta, c0, grad_rho, grad_rho_out, drho):
     """drho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab (Monaghan 1992); a wall neighbour
     moves with its wall surface (Adami et al. 2012). With ``delta`` > 0 the density
     diffusion of Molteni & Colagrossi 2009 (sph.regularisation.density_diffusion) is added
-    in the same pass over the neighbours."""
+    in the same pass over the neighbours. With ``grad_rho`` (not None) its density
+    difference is Antuono et al. 2010's (CPC 181, eq. 5), rho_a - rho_b - (g_a + g_b) . r_ab / 2,
+    which vanishes for a linear density field, with g = sum_b V_b (rho_b - rho_a) grad_a W_ab
+    (fluid neighbours) from the previous pass; this pass's g goes to ``grad_rho_out``."""
     norm = kernel_norm(sigma, h, periods) / h
     scale = 2.0 * delta * h * c0
     diffuse = delta > 0.0
     for a in prange(n_fluid):
         total = 0.0
         diffusion = 0.0
+        gx = 0.0
+        gy = 0.0
+        gz = 0.0
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
             rx, ry, rz, r = separation(pos, a, b, periods)
@@ -131,8 +137,23 @@ def continuity_rate(pos, vel, rho, n_fluid, offsets, neighbours, mass, wall_velo
                 total += mass[b] * dw * ((vel[a, 0] - vx) * rx + (vel[a, 1] - vy) * ry
                                          + (third(vel, a, periods) - vz) * rz)
                 if diffuse and b < n_fluid:
-                    diffusion += mass[b] / rho[b] * (rho[a] - rho[b]) * dw
+                    difference = rho[a] - rho[b]
+                    if grad_rho is not None:
+                        gb = mass[b] / rho[b] * dw
+                        gx -= gb * difference * rx
+                        gy -= gb * difference * ry
+                        gz -= gb * difference * rz
+                        difference -= 0.5 * ((grad_rho[a, 0] + grad_rho[b, 0]) * rx
+                                             + (grad_rho[a, 1] + grad_rho[b, 1]) * ry
+                                             + (third(grad_rho, a, periods)
+                                                + third(grad_rho, b, periods)) * rz)
+                    diffusion += mass[b] / rho[b] * difference * dw
         drho[a] = total + scale * diffusion
+        if grad_rho is not None:
+            grad_rho_out[a, 0] = gx
+            grad_rho_out[a, 1] = gy
+            if len(periods) == 3:
+                grad_rho_out[a, 2] = gz
 
 
 @njit(parallel=True, cache=True)

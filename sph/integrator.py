@@ -59,6 +59,7 @@ class System:
     shift_speed: float = 0.0  # U, the reference speed of the shifting diffusivity
     delta: float = 0.0  # density diffusion coefficient (continuity density; 0 = off)
     dx: float = 0.0  # mean particle spacing, m
+    antuono: bool = False  # density diffusion with Antuono et al. 2010's gradient term
     smoothing_c: float = 0.0  # c of the viscous smoothing correction L_h - c L_h^2, m^2 (0 = off)
     nlist: neighbours.NeighbourList | None = None
     rebuilds: int = 0
@@ -85,6 +86,8 @@ class System:
         self.shift_drho = np.zeros(self.n_fluid)
         self.viscous = np.zeros((self.n_fluid if self.smoothing_c > 0.0 else 1, dim))
         self.viscous_next = np.zeros_like(self.viscous)
+        self.grad_rho = np.zeros((self.n_fluid if self.antuono else 1, dim))
+        self.grad_rho_next = np.zeros_like(self.grad_rho)
 
     @property
     def n_total(self) -> int:
@@ -158,7 +161,11 @@ class System:
             # was most of the vortex's decay error at 32 across.)
             equations.continuity_rate(self.pos, self.vforce, self.rho, n, nl.offsets,
                                       nl.neighbours, self.mass, self.wall_velocity,
-                                      *self._common(), self.delta, self.c0, self.drho)
+                                      *self._common(), self.delta, self.c0,
+                                      self.grad_rho if self.antuono else None,
+                                      self.grad_rho_next, self.drho)
+            if self.antuono:
+                self.grad_rho, self.grad_rho_next = self.grad_rho_next, self.grad_rho
             self.calls["continuity_rate"] += 1
             if self.delta > 0.0:
                 self.calls["density_diffusion"] += 1  # fused into continuity_rate

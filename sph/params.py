@@ -179,6 +179,12 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
     _P("density_diffusion", None, "-", float, "delta of the density diffusion term "
        "(Molteni & Colagrossi 2009) with continuity density (null = 0.1 with continuity "
        "density, 0 with summation, where it has no meaning)", 0.0, 1.0, nullable=True),
+    _P("density_diffusion_form", "auto", "-", str, "density difference of the density "
+       "diffusion: molteni = rho_a - rho_b (Molteni & Colagrossi 2009; it also diffuses a "
+       "physical pressure field), antuono = minus the mean density gradient along r_ab "
+       "(Antuono et al. 2010; zero for a linear density field; measured in taylor_green Re 100 "
+       "t v0/L = 2: better at 25 across, worse at 50, README); auto = antuono where the "
+       "scene asks for it (none does yet), molteni elsewhere", choices=("auto", "molteni", "antuono")),
     _P("relaxation", "auto", "-", str, "settle the fluid particles before t = 0 by shifting "
        "along the concentration gradient, walls fixed (then the consistent masses): auto = on "
        "for a random layout or jitter > 0", choices=("auto", "none", "on")),

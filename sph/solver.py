@@ -67,7 +67,11 @@ def remedies(p: dict, g: dict, density_method: str) -> dict:
     smoothing = p["smoothing_correction"] == "on" or (
         p["smoothing_correction"] == "auto" and g.get("auto", {}).get("smoothing_correction", False))
     return dict(shifting_on=shifting, density_diffusion_delta=delta if continuity else 0.0,
-                relaxation_on=relaxation, smoothing_correction_on=smoothing)
+                relaxation_on=relaxation, smoothing_correction_on=smoothing,
+                density_diffusion_antuono=continuity and delta > 0 and (
+                    p["density_diffusion_form"] == "antuono" or (
+                        p["density_diffusion_form"] == "auto"
+                        and g.get("auto", {}).get("density_diffusion_form") == "antuono")))
 
 
 def build_system(info: dict) -> tuple[System, scenes.Scene]:
@@ -103,7 +107,7 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         skin=info["neighbour_skin"] * scene.sizes["dx"], corrected=p["laplacian_correction"],
         shift_coefficient=p["shifting_coefficient"] if info["shifting_on"] else 0.0,
         shift_speed=scene.reference_speed, delta=info["density_diffusion_delta"],
-        dx=scene.sizes["dx"],
+        dx=scene.sizes["dx"], antuono=info["density_diffusion_antuono"],
         smoothing_c=kernels.smoothing_coefficient(kernel.code, h, kernel.support, dim)
         if info["smoothing_correction_on"] else 0.0)
     return system, scene
@@ -209,6 +213,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         **relaxed, shifting="delta-plus (Sun et al. 2017) with Taylor correction"
         if info["shifting_on"] else "none", density_diffusion=info["density_diffusion_delta"],
         smoothing_correction=system.smoothing_c,
+        density_diffusion_form="antuono" if system.antuono else "molteni",
         wall_seconds=clock.perf_counter() - started, params_hash=parameter_hash(p))
     sizes = scene.sizes
     resolved = dict(p, density_method=info["density_method"],

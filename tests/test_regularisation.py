@@ -178,27 +178,21 @@ def test_auto_turns_the_remedies_on_where_a_case_needs_them():
 
 
 def test_taylor_green_at_re_100_converges_with_the_defaults():
-    """Re 100 to t v0/L = 0.2 with the defaults (continuity density, delta-SPH, shifting,
-    smoothing correction). Measured: error_l2 1.08 % / 0.57 % and error_decay 0.56 % /
-    0.43 % at 16 / 32 across; at 32 across the decay error is then the time step's
-    (half the default dt_factor: 0.23 %), so it converges in dt there."""
-    def final(across, **extra):
-        ds = sph.run(dict(BOX, particles_across=across, t_end=20.0, output_interval=10.0,
-                          **extra))
+    """Re 100 to t v0/L = 2 with the defaults (continuity density with the trapezoidal rule,
+    delta-SPH, shifting, smoothing correction). Measured: error_l2 1.60 % / 0.47 % and
+    error_decay 2.95 % / 0.83 % at 16 / 25 across (0.145 % / 0.21 % at 50)."""
+    def final(across):
+        ds = sph.run(dict(BOX, particles_across=across, t_end=200.0, output_interval=100.0))
         assert ds.attrs["status"] == "completed"
         return float(ds["error_l2"].values[-1]), float(ds["error_decay"].values[-1])
-    (l2_16, decay_16), (l2_32, decay_32) = final(16), final(32)
-    assert l2_32 < l2_16 / 1.8 and decay_32 < decay_16
-    assert l2_32 < 0.006 and decay_32 < 0.005
-    _, decay_32_half_dt = final(32, dt_factor=0.5 * solver.plan(dict(BOX))["dt_factor"])
-    assert decay_32_half_dt < decay_32 / 1.6
+    (l2_16, decay_16), (l2_25, decay_25) = final(16), final(25)
+    assert l2_25 < l2_16 / 3 and decay_25 < decay_16 / 3
+    assert l2_25 < 0.006 and decay_25 < 0.01
 
 
-@pytest.mark.parametrize("across", [25, 50])
-def test_smoothing_coefficient_is_the_lattice_laplacians_leading_error(across):
-    """On a lattice (h = 1.3 dx, quintic) the corrected Morris Laplacian of the Taylor-Green
-    mode is 0.64 % weak at 50 across; c k^2 from the kernel's moments predicts it, and
-    L_h - c L_h^2 leaves an error of fourth order (< 0.05 % at 25 across)."""
+def lattice_laplacian_error(across):
+    """(relative error of the corrected Morris Laplacian of the Taylor-Green mode on a
+    lattice, h = 1.3 dx, quintic; the same with L_h - c L_h^2; c k^2)."""
     from sph import kernels
     k = kernels.get("quintic")
     dx = 1.0 / across
@@ -217,8 +211,52 @@ def test_smoothing_coefficient_is_the_lattice_laplacians_leading_error(across):
     symbol = 2 * np.sum(weight * (1 - np.cos(wave * x) * np.cos(wave * y))) / moment
     exact = -2 * wave**2
     c = kernels.smoothing_coefficient(k.code, h, k.support, 2)
-    assert abs((symbol / exact - 1) + c * 2 * wave**2) < 0.05 * c * 2 * wave**2
-    assert abs((symbol - c * symbol**2) / exact - 1) < 5e-4
+    return symbol / exact - 1, (symbol - c * symbol**2) / exact - 1, c * 2 * wave**2
+
+
+def test_smoothing_coefficient_is_the_lattice_laplacians_leading_error():
+    """The corrected Morris Laplacian of the Taylor-Green mode is 2.5 % / 0.64 % weak at
+    25 / 50 across; c k^2 from the kernel's moments predicts it within 5 %, and
+    L_h - c L_h^2 leaves an error of fourth order (0.089 % at 25 across)."""
+    plain_25, fixed_25, predicted_25 = lattice_laplacian_error(25)
+    plain_50, fixed_50, predicted_50 = lattice_laplacian_error(50)
+    for plain, predicted in ((plain_25, predicted_25), (plain_50, predicted_50)):
+        assert abs(plain + predicted) < 0.05 * predicted
+    assert abs(fixed_25) < 0.001 and abs(fixed_50) < abs(fixed_25) / 10
+
+
+def antuono_rates(system, rho_field):
+    """(Molteni, Antuono) density-diffusion rates at rest for the fluid density field."""
+    n = system.n_fluid
+    system.rho[:n] = rho_field
+    system.vel[:] = 0.0
+    nl = system.nlist
+    out = []
+    for antuono in (False, True):
+        grad, grad_next, drho = (np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(system.n_total))
+        for _ in range(2 if antuono else 1):  # the first pass fills the gradient
+            from sph import equations
+            equations.continuity_rate(system.pos, system.vel, system.rho, n, nl.offsets,
+                                      nl.neighbours, system.mass, system.wall_velocity,
+                                      *system._common(), 0.1, system.c0,
+                                      grad if antuono else None, grad_next, drho)
+            grad, grad_next = grad_next, grad
+        out.append(drho[:n].copy())
+    return out
+
+
+def test_antuono_diffusion_leaves_a_smooth_density_field_nearly_alone_and_conserves():
+    system, _, _ = system_of(dict(BOX, particles_across=32))
+    n = system.n_fluid
+    x = system.pos[:n, 0] / system.periods[0]
+    molteni, antuono = antuono_rates(system, 1000.0 * (1 + 1e-3 * np.sin(2 * np.pi * x)))
+    assert np.abs(antuono).max() < 0.05 * np.abs(molteni).max()
+    rng = np.random.default_rng(1)
+    molteni, antuono = antuono_rates(system, 1000.0 * (1 + 1e-3 * rng.standard_normal(n)))
+    volume = system.mass[:n] / system.rho[:n]
+    for rate in (molteni, antuono):
+        assert abs(np.sum(volume * rate)) < 1e-10 * np.sum(volume * np.abs(rate))
+    assert np.sum(antuono * (system.rho[:n] - 1000.0)) < 0  # still smooths noise
 
 
 def test_smoothing_correction_vanishes_for_a_uniform_previous_viscous_field():

@@ -262,6 +262,24 @@ properties:
                   type: boolean
                 description: 'values to sweep: scale the viscous term so the kernel''s discrete second
                   moment is exact (see README ''Accuracy'') [-]'
+              smoothing_correction:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'fourth-order viscous term L_h - c L_h^2 (c from the kernel''s moments,
+                    the one-step-old L_h u; fluid pairs only, see sph.equations.accelerations): auto =
+                    on where the scene asks for it (taylor_green: the kernel Laplacian is 0.64 % weak
+                    for its mode at 50 across), off elsewhere [-]'
+                  type: string
+                  enum:
+                  - auto
+                  - none
+                  - 'on'
+                description: 'values to sweep: fourth-order viscous term L_h - c L_h^2 (c from the kernel''s
+                  moments, the one-step-old L_h u; fluid pairs only, see sph.equations.accelerations):
+                  auto = on where the scene asks for it (taylor_green: the kernel Laplacian is 0.64 %
+                  weak for its mode at 50 across), off elsewhere [-]'
               wall_velocity:
                 type: array
                 minItems: 1
@@ -411,6 +429,27 @@ properties:
                 description: 'values to sweep: delta of the density diffusion term (Molteni & Colagrossi
                   2009) with continuity density (null = 0.1 with continuity density, 0 with summation,
                   where it has no meaning) [-]'
+              density_diffusion_form:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'density difference of the density diffusion: molteni = rho_a - rho_b (Molteni
+                    & Colagrossi 2009; it also diffuses a physical pressure field), antuono = minus the
+                    mean density gradient along r_ab (Antuono et al. 2010; zero for a linear density field;
+                    measured in taylor_green Re 100 t v0/L = 2: better at 25 across, worse at 50, README);
+                    auto = antuono where the scene asks for it (none does yet), molteni elsewhere [-]'
+                  type: string
+                  enum:
+                  - auto
+                  - molteni
+                  - antuono
+                description: 'values to sweep: density difference of the density diffusion: molteni =
+                  rho_a - rho_b (Molteni & Colagrossi 2009; it also diffuses a physical pressure field),
+                  antuono = minus the mean density gradient along r_ab (Antuono et al. 2010; zero for
+                  a linear density field; measured in taylor_green Re 100 t v0/L = 2: better at 25 across,
+                  worse at 50, README); auto = antuono where the scene asks for it (none does yet), molteni
+                  elsewhere [-]'
               relaxation:
                 type: array
                 minItems: 1
@@ -700,6 +739,16 @@ properties:
                 description: scale the viscous term so the kernel's discrete second moment is exact (see
                   README 'Accuracy') [-]
                 type: boolean
+              smoothing_correction:
+                description: 'fourth-order viscous term L_h - c L_h^2 (c from the kernel''s moments, the
+                  one-step-old L_h u; fluid pairs only, see sph.equations.accelerations): auto = on where
+                  the scene asks for it (taylor_green: the kernel Laplacian is 0.64 % weak for its mode
+                  at 50 across), off elsewhere [-]'
+                type: string
+                enum:
+                - auto
+                - none
+                - 'on'
               wall_velocity:
                 description: 'wall-particle velocity for the viscous term: wall-normal quadratic extrapolation
                   with the curvature the momentum balance gives at a no-slip wall (see sph.equations),
@@ -777,6 +826,17 @@ properties:
                 - 'null'
                 minimum: 0.0
                 maximum: 1.0
+              density_diffusion_form:
+                description: 'density difference of the density diffusion: molteni = rho_a - rho_b (Molteni
+                  & Colagrossi 2009; it also diffuses a physical pressure field), antuono = minus the
+                  mean density gradient along r_ab (Antuono et al. 2010; zero for a linear density field;
+                  measured in taylor_green Re 100 t v0/L = 2: better at 25 across, worse at 50, README);
+                  auto = antuono where the scene asks for it (none does yet), molteni elsewhere [-]'
+                type: string
+                enum:
+                - auto
+                - molteni
+                - antuono
               relaxation:
                 description: 'settle the fluid particles before t = 0 by shifting along the concentration
                   gradient, walls fixed (then the consistent masses): auto = on for a random layout or
