@@ -57,12 +57,14 @@ class System:
     corrected: bool  # Laplacian correction of the viscous term
     shift_coefficient: float = 0.0  # A of the shifting diffusivity D = A h U dt (0 = off)
     shift_speed: float = 0.0  # U, the reference speed of the shifting diffusivity
+    shift_interval: int = 1  # shift every this many steps, by the displacement of as many
     delta: float = 0.0  # density diffusion coefficient (continuity density; 0 = off)
     dx: float = 0.0  # mean particle spacing, m
     antuono: bool = False  # density diffusion with Antuono et al. 2010's gradient term
     smoothing_c: float = 0.0  # c of the viscous smoothing correction L_h - c L_h^2, m^2 (0 = off)
     nlist: neighbours.NeighbourList | None = None
     rebuilds: int = 0
+    steps_taken: int = 0
     mass_iterations: int = 0  # of the consistent-mass start (0 = masses as built)
     mass_correction: float = 0.0  # largest relative change of a mass at the start
     initial_density_deviation: float = 0.0  # max |rho/rho0 - 1| of the initial state
@@ -151,8 +153,9 @@ class System:
                                      self.periods, self.nlist.reference)
         if moved >= 0.5 * self.skin:
             self.update_neighbours()
-        if self.shift_coefficient > 0.0:
-            self.shift_particles(dt)
+        self.steps_taken += 1
+        if self.shift_coefficient > 0.0 and self.steps_taken % self.shift_interval == 0:
+            self.shift_particles(dt * self.shift_interval)
         if not self.summation:
             nl = self.nlist
             # the rate at the end of the step (drifted positions, predicted velocity), then

@@ -106,7 +106,7 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         wall_model=equations.WALL_MODELS[p["wall_velocity"]],
         skin=info["neighbour_skin"] * scene.sizes["dx"], corrected=p["laplacian_correction"],
         shift_coefficient=p["shifting_coefficient"] if info["shifting_on"] else 0.0,
-        shift_speed=scene.reference_speed, delta=info["density_diffusion_delta"],
+        shift_speed=scene.reference_speed, shift_interval=p["shifting_interval"], delta=info["density_diffusion_delta"],
         dx=scene.sizes["dx"], antuono=info["density_diffusion_antuono"],
         smoothing_c=kernels.smoothing_coefficient(kernel.code, h, kernel.support, dim)
         if info["smoothing_correction_on"] else 0.0)

@@ -99,6 +99,16 @@ def test_shifting_run_conserves_mass_and_keeps_particles_inside():
     assert system.calls["shift"] == 50
 
 
+def test_shifting_interval_shifts_every_kth_step():
+    """shifting_interval 2: a shift on every 2nd step (with D of 2 steps), half the passes."""
+    system, _, info = system_of(dict(BOX, shifting_interval=2))
+    system.step(info["dt"])
+    assert system.calls["shift"] == 0
+    for _ in range(9):
+        system.step(info["dt"])
+    assert system.calls["shift"] == 5
+
+
 def diffusion_rate(system, delta=0.1):
     drho = np.zeros(system.n_total)
     nl = system.nlist

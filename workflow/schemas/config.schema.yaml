@@ -413,6 +413,18 @@ properties:
                 description: 'values to sweep: A of the shifting diffusivity D = A h U dt (U = reference
                   speed; Sun et al. 2017''s CFL Ma (2h)^2 is A = 4; 16 measured best for Taylor-Green
                   at Re 100: 1.4 % L2 against 8 % at 4 by t v0/L = 0.2) [-]'
+              shifting_interval:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: shift every this many steps, by the diffusivity of as many steps (D = A
+                    h U k dt), to save shifting passes [-]
+                  type: integer
+                  minimum: 1
+                  maximum: 100
+                description: 'values to sweep: shift every this many steps, by the diffusivity of as many
+                  steps (D = A h U k dt), to save shifting passes [-]'
               density_diffusion:
                 type: array
                 minItems: 1
@@ -817,6 +829,12 @@ properties:
                 type: number
                 exclusiveMinimum: 0.0
                 maximum: 1000.0
+              shifting_interval:
+                description: shift every this many steps, by the diffusivity of as many steps (D = A h
+                  U k dt), to save shifting passes [-]
+                type: integer
+                minimum: 1
+                maximum: 100
               density_diffusion:
                 description: delta of the density diffusion term (Molteni & Colagrossi 2009) with continuity
                   density (null = 0.1 with continuity density, 0 with summation, where it has no meaning)
