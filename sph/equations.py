@@ -104,13 +104,24 @@ def summation_density(pos, n_fluid, offsets, neighbours, mass, kcode, h, sigma, 
 
 
 @njit(parallel=True, cache=True)
-def continuity_rate(pos, vel, n_fluid, offsets, neighbours, mass, wall_velocity, kcode, h,
-                    sigma, support, periods, drho):
+def continuity_rate(pos, vel, rho, n_fluid, offsets, neighbours, mass, wall_velocity, kcode, h,
+                    sigma, support, periods, delta, c0, grad_rho, grad_rho_out, drho):
     """drho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab (Monaghan 1992); a wall neighbour
-    moves with its wall surface (Adami et al. 2012)."""
+    moves with its wall surface (Adami et al. 2012). With ``delta`` > 0 the density
+    diffusion of Molteni & Colagrossi 2009 (sph.regularisation.density_diffusion) is added
+    in the same pass over the neighbours. With ``grad_rho`` (not None) its density
+    difference is Antuono et al. 2010's (CPC 181, eq. 5), rho_a - rho_b - (g_a + g_b) . r_ab / 2,
+    which vanishes for a linear density field, with g = sum_b V_b (rho_b - rho_a) grad_a W_ab
+    (fluid neighbours) from the previous pass; this pass's g goes to ``grad_rho_out``."""
     norm = kernel_norm(sigma, h, periods) / h
+    scale = 2.0 * delta * h * c0
+    diffuse = delta > 0.0
     for a in prange(n_fluid):
         total = 0.0
+        diffusion = 0.0
+        gx = 0.0
+        gy = 0.0
+        gz = 0.0
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
             rx, ry, rz, r = separation(pos, a, b, periods)
@@ -122,10 +133,27 @@ def continuity_rate(pos, vel, n_fluid, offsets, neighbours, mass, wall_velocity,
                     w = b - n_fluid
                     vx, vy, vz = (wall_velocity[w, 0], wall_velocity[w, 1],
                                   third(wall_velocity, w, periods))
-                f = mass[b] * norm * shape_derivative(kcode, q) / r
-                total += f * ((vel[a, 0] - vx) * rx + (vel[a, 1] - vy) * ry
-                              + (third(vel, a, periods) - vz) * rz)
-        drho[a] = total
+                dw = norm * shape_derivative(kcode, q) / r
+                total += mass[b] * dw * ((vel[a, 0] - vx) * rx + (vel[a, 1] - vy) * ry
+                                         + (third(vel, a, periods) - vz) * rz)
+                if diffuse and b < n_fluid:
+                    difference = rho[a] - rho[b]
+                    if grad_rho is not None:
+                        gb = mass[b] / rho[b] * dw
+                        gx -= gb * difference * rx
+                        gy -= gb * difference * ry
+                        gz -= gb * difference * rz
+                        difference -= 0.5 * ((grad_rho[a, 0] + grad_rho[b, 0]) * rx
+                                             + (grad_rho[a, 1] + grad_rho[b, 1]) * ry
+                                             + (third(grad_rho, a, periods)
+                                                + third(grad_rho, b, periods)) * rz)
+                    diffusion += mass[b] / rho[b] * difference * dw
+        drho[a] = total + scale * diffusion
+        if grad_rho is not None:
+            grad_rho_out[a, 0] = gx
+            grad_rho_out[a, 1] = gy
+            if len(periods) == 3:
+                grad_rho_out[a, 2] = gz
 
 
 @njit(parallel=True, cache=True)
@@ -195,7 +223,8 @@ def quadratic_difference(du, g, depth_a, depth_b, curvature):
 @njit(parallel=True, cache=True, fastmath=PAIR_MATH)
 def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighbours,
                   wall_normal, wall_distance, wall_velocity, wall_curvature, wall_axis, kcode, h, sigma, support, periods,
-                  nu, eta2, force, alpha, c0, wall_model, beta_max, correction, moment, acc):
+                  nu, eta2, force, alpha, c0, wall_model, beta_max, correction, moment,
+                  smoothing_c, viscous_prev, viscous_out, acc):
     """Pressure gradient, laminar viscosity, artificial viscosity and body force.
 
     Pressure: -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab (thesis eq. 1.36).
@@ -216,6 +245,13 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
     equals 1 for an exact quadrature of the kernel (the trace of the Laplacian
     renormalisation of Fatehi & Manzari 2011). ``moment`` is written for the next step;
     an all-ones ``correction`` switches the correction off.
+    Smoothing correction (``smoothing_c`` = c > 0, fluid pairs only): the kernel Laplacian
+    L_h has the symbol -k^2 (1 - c k^2 + O(h^4)), so L = L_h - c L_h^2 to fourth order
+    (the modified-equation / Richardson argument); the viscous acceleration gets
+    -c L_h(f) with f = nu L_h u of the previous force pass (``viscous_prev``, one step
+    old), and this pass's nu L_h u is written to ``viscous_out``. ``viscous_prev`` None
+    switches it off in a separate compilation (numba prunes the ``is None`` branches), so
+    the uncorrected loop is the same machine code as without the correction.
     """
     norm = kernel_norm(sigma, h, periods) / h
     inv_h = 1.0 / h
@@ -233,6 +269,17 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
         pa = p_over_rho2[a]
         inv_rho_a = inv_rho[a]
         ca = correction[a]
+        lx = 0.0
+        ly = 0.0
+        lz = 0.0
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
+        fa0 = fa1 = fa2 = 0.0
+        if viscous_prev is not None:
+            fa0 = viscous_prev[a, 0]
+            fa1 = viscous_prev[a, 1]
+            fa2 = third(viscous_prev, a, periods)
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
             rx, ry, rz, r = separation(pos, a, b, periods)
@@ -294,6 +341,15 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
             ax += pressure * rx + viscous * vx
             ay += pressure * ry + viscous * vy
             az += pressure * rz + viscous * vz
+            if viscous_prev is not None:
+                lx += viscous * vx
+                ly += viscous * vy
+                lz += viscous * vz
+            if viscous_prev is not None and b < n_fluid:
+                operator = mb * scale * (inv_rho_a + inv_rho[b]) * smoothed
+                sx += operator * (fa0 - viscous_prev[b, 0])
+                sy += operator * (fa1 - viscous_prev[b, 1])
+                sz += operator * (fa2 - third(viscous_prev, b, periods))
             if alpha > 0.0:
                 vr = vx * rx + vy * ry + vz * rz
                 if vr < 0.0:
@@ -307,6 +363,15 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
         acc[a, 1] = force[1] + ay
         if three:
             acc[a, 2] = force[-1] + az
+        if viscous_prev is not None:
+            acc[a, 0] -= smoothing_c * sx
+            acc[a, 1] -= smoothing_c * sy
+            if three:
+                acc[a, 2] -= smoothing_c * sz
+            viscous_out[a, 0] = lx
+            viscous_out[a, 1] = ly
+            if three:
+                viscous_out[a, 2] = lz
         moment[a] = inv_dim * second_moment
 
 

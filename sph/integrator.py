@@ -57,10 +57,14 @@ class System:
     corrected: bool  # Laplacian correction of the viscous term
     shift_coefficient: float = 0.0  # A of the shifting diffusivity D = A h U dt (0 = off)
     shift_speed: float = 0.0  # U, the reference speed of the shifting diffusivity
+    shift_interval: int = 1  # shift every this many steps, by the displacement of as many
     delta: float = 0.0  # density diffusion coefficient (continuity density; 0 = off)
     dx: float = 0.0  # mean particle spacing, m
+    antuono: bool = False  # density diffusion with Antuono et al. 2010's gradient term
+    smoothing_c: float = 0.0  # c of the viscous smoothing correction L_h - c L_h^2, m^2 (0 = off)
     nlist: neighbours.NeighbourList | None = None
     rebuilds: int = 0
+    steps_taken: int = 0
     mass_iterations: int = 0  # of the consistent-mass start (0 = masses as built)
     mass_correction: float = 0.0  # largest relative change of a mass at the start
     initial_density_deviation: float = 0.0  # max |rho/rho0 - 1| of the initial state
@@ -72,6 +76,7 @@ class System:
         self.vforce = self.vel.copy()
         self.p = np.zeros(n)
         self.drho = np.zeros(n)
+        self.drho_previous = None  # drho/dt of the previous step (the trapezoidal density)
         self.correction = np.ones(n)
         self.moment = np.ones(n)
         self.inv_rho = 1.0 / self.rho
@@ -81,6 +86,10 @@ class System:
         self.shift = np.zeros((self.n_fluid, dim))
         self.shift_du = np.zeros((self.n_fluid, dim))
         self.shift_drho = np.zeros(self.n_fluid)
+        self.viscous = np.zeros((self.n_fluid if self.smoothing_c > 0.0 else 1, dim))
+        self.viscous_next = np.zeros_like(self.viscous)
+        self.grad_rho = np.zeros((self.n_fluid if self.antuono else 1, dim))
+        self.grad_rho_next = np.zeros_like(self.grad_rho)
 
     @property
     def n_total(self) -> int:
@@ -123,8 +132,12 @@ class System:
                                 self.wall_normal, self.wall_distance, self.wall_velocity,
                                 self.wall_curvature, self.wall_axis, *self._common(), self.nu, self.eta2, self.force, self.alpha,
                                 self.c0, self.wall_model, WALL_BETA_MAX, self.correction,
-                                self.moment, self.acc)
+                                self.moment, self.smoothing_c,
+                                self.viscous if self.smoothing_c > 0.0 else None,
+                                self.viscous_next, self.acc)
         self.calls["accelerations"] += 1
+        if self.smoothing_c > 0.0:
+            self.viscous, self.viscous_next = self.viscous_next, self.viscous
         if self.corrected:
             np.divide(1.0, self.moment[: self.n_fluid], out=self.correction[: self.n_fluid])
 
@@ -140,24 +153,36 @@ class System:
                                      self.periods, self.nlist.reference)
         if moved >= 0.5 * self.skin:
             self.update_neighbours()
-        if self.shift_coefficient > 0.0:
-            self.shift_particles(dt)
+        self.steps_taken += 1
+        if self.shift_coefficient > 0.0 and self.steps_taken % self.shift_interval == 0:
+            self.shift_particles(dt * self.shift_interval)
         if not self.summation:
             nl = self.nlist
-            equations.continuity_rate(self.pos, self.vel, n, nl.offsets, nl.neighbours,
-                                      self.mass, self.wall_velocity, *self._common(), self.drho)
+            # the rate at the end of the step (drifted positions, predicted velocity), then
+            # the trapezoidal rule like the velocity's: rho_{n+1} = rho_n + dt (D_n + D_{n+1})/2.
+            # (The rate at x_{n+1} with v_{n+1/2} alone is first order in dt: at Re 100 it
+            # was most of the vortex's decay error at 32 across.)
+            equations.continuity_rate(self.pos, self.vforce, self.rho, n, nl.offsets,
+                                      nl.neighbours, self.mass, self.wall_velocity,
+                                      *self._common(), self.delta, self.c0,
+                                      self.grad_rho if self.antuono else None,
+                                      self.grad_rho_next, self.drho)
+            if self.antuono:
+                self.grad_rho, self.grad_rho_next = self.grad_rho_next, self.grad_rho
+            self.calls["continuity_rate"] += 1
             if self.delta > 0.0:
-                regularisation.density_diffusion(self.pos, self.rho, self.mass, n, nl.offsets,
-                                                 nl.neighbours, *self._common(), self.delta,
-                                                 self.c0, self.drho)
-                self.calls["density_diffusion"] += 1
-            self.rho[:n] += dt * self.drho[:n]
+                self.calls["density_diffusion"] += 1  # fused into continuity_rate
+            if self.drho_previous is None:
+                self.drho_previous = self.drho[:n].copy()
+            self.rho[:n] += 0.5 * dt * (self.drho_previous + self.drho[:n])
+            self.drho_previous[:] = self.drho[:n]
         self.compute_forces()
         equations.kick(self.vel, self.acc, n, 0.5 * dt)
 
     def shift_particles(self, dt):
         """delta-plus shifting with D = A h U dt and the Taylor correction of the velocity
-        (and of a continuity density); see sph.regularisation."""
+        (and of a continuity density); see sph.regularisation. With the smoothing
+        correction on (its nu L_h u at hand) the velocity's correction is second order."""
         n, nl = self.n_fluid, self.nlist
         coefficient = self.shift_coefficient * self.h * self.shift_speed * dt
         w_dx = regularisation.kernel_at_spacing(self, self.dx)
@@ -165,6 +190,13 @@ class System:
             self.pos, self.vforce, self.rho, self.mass, n, nl.offsets, nl.neighbours,
             self.wall_normal, self.wall_distance, *self._common(), coefficient, True, w_dx,
             0.05 * self.dx, 0.0, True, self.shift, self.shift_du, self.shift_drho)
+        if self.smoothing_c > 0.0:
+            # second-order Taylor term 1/2 dr dr : grad grad u, isotropic part
+            # |dr|^2 / (2 dim) lap u, with lap u = (nu L_h u) / nu of the last force pass:
+            # without it the shifted velocity is biased by O(|dr|^2) per step, an O(dt)
+            # error in total that kept the vortex's energy too high
+            r2 = np.einsum("ij,ij->i", self.shift, self.shift)
+            self.shift_du += (0.5 / (self.dim * self.nu)) * r2[:, None] * self.viscous
         self.vel[:n] += self.shift_du
         self.vforce[:n] += self.shift_du
         if not self.summation:

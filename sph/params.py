@@ -141,6 +141,11 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        exclusive_minimum=True),
     _P("laplacian_correction", True, "-", bool, "scale the viscous term so the kernel's "
        "discrete second moment is exact (see README 'Accuracy')"),
+    _P("smoothing_correction", "auto", "-", str, "fourth-order viscous term L_h - c L_h^2 "
+       "(c from the kernel's moments, the one-step-old L_h u; fluid pairs only, see "
+       "sph.equations.accelerations): auto = on where the scene asks for it (taylor_green: "
+       "the kernel Laplacian is 0.64 % weak for its mode at 50 across), off elsewhere",
+       choices=("auto", "none", "on")),
     _P("wall_velocity", "quadratic", "-", str, "wall-particle velocity for the viscous term: "
        "wall-normal quadratic extrapolation with the curvature the momentum balance gives at "
        "a no-slip wall (see sph.equations), "
@@ -171,9 +176,17 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        "(U = reference speed; Sun et al. 2017's CFL Ma (2h)^2 is A = 4; 16 measured best for "
        "Taylor-Green at Re 100: 1.4 % L2 against 8 % at 4 by t v0/L = 0.2)", 0.0, 1000.0,
        exclusive_minimum=True),
+    _P("shifting_interval", 1, "-", int, "shift every this many steps, by the diffusivity of "
+       "as many steps (D = A h U k dt), to save shifting passes", 1, 100),
     _P("density_diffusion", None, "-", float, "delta of the density diffusion term "
        "(Molteni & Colagrossi 2009) with continuity density (null = 0.1 with continuity "
        "density, 0 with summation, where it has no meaning)", 0.0, 1.0, nullable=True),
+    _P("density_diffusion_form", "auto", "-", str, "density difference of the density "
+       "diffusion: molteni = rho_a - rho_b (Molteni & Colagrossi 2009; it also diffuses a "
+       "physical pressure field), antuono = minus the mean density gradient along r_ab "
+       "(Antuono et al. 2010; zero for a linear density field; measured in taylor_green Re 100 "
+       "t v0/L = 2: better at 25 across, worse at 50, README); auto = antuono where the "
+       "scene asks for it (none does yet), molteni elsewhere", choices=("auto", "molteni", "antuono")),
     _P("relaxation", "auto", "-", str, "settle the fluid particles before t = 0 by shifting "
        "along the concentration gradient, walls fixed (then the consistent masses): auto = on "
        "for a random layout or jitter > 0", choices=("auto", "none", "on")),

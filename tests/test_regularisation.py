@@ -99,6 +99,16 @@ def test_shifting_run_conserves_mass_and_keeps_particles_inside():
     assert system.calls["shift"] == 50
 
 
+def test_shifting_interval_shifts_every_kth_step():
+    """shifting_interval 2: a shift on every 2nd step (with D of 2 steps), half the passes."""
+    system, _, info = system_of(dict(BOX, shifting_interval=2))
+    system.step(info["dt"])
+    assert system.calls["shift"] == 0
+    for _ in range(9):
+        system.step(info["dt"])
+    assert system.calls["shift"] == 5
+
+
 def diffusion_rate(system, delta=0.1):
     drho = np.zeros(system.n_total)
     nl = system.nlist
@@ -157,8 +167,10 @@ def test_creeping_flow_on_a_lattice_runs_without_remedies_and_unchanged():
     info = solver.plan(CHANNEL)
     assert not info["shifting_on"] and not info["relaxation_on"]
     assert info["density_diffusion_delta"] == 0.0
+    assert not info["smoothing_correction_on"]
     default = sph.run(CHANNEL)
-    off = sph.run(dict(CHANNEL, shifting="none", relaxation="none"))
+    off = sph.run(dict(CHANNEL, shifting="none", relaxation="none",
+                       smoothing_correction="none"))
     assert np.array_equal(default["velocity_x"].values, off["velocity_x"].values)
     assert np.array_equal(default["error_l2"].values, off["error_l2"].values)
     assert default.attrs["shifting"] == "none" and default.attrs["relaxation"] == "none"
@@ -171,16 +183,116 @@ def test_auto_turns_the_remedies_on_where_a_case_needs_them():
     tg = solver.plan(BOX)
     assert tg["shifting_on"] and tg["density_method"] == "continuity"
     assert tg["density_diffusion_delta"] == 0.1
+    assert tg["smoothing_correction_on"]
+    assert not solver.plan(dict(CHANNEL, v0=0.1, jitter=0.1))["smoothing_correction_on"]
 
 
 def test_taylor_green_at_re_100_converges_with_the_defaults():
-    """Re 100 to t v0/L = 0.2 with the defaults (continuity density, delta-SPH, shifting).
-    Measured: error_l2 1.6 % / 0.71 % / 0.30 % and error_decay 2.3 % / 0.91 % / 0.44 %
-    at 16 / 32 / 64 across (order ~1.2: shifting and disorder make it first order)."""
+    """Re 100 to t v0/L = 2 with the defaults (continuity density with the trapezoidal rule,
+    delta-SPH, shifting, smoothing correction). Measured: error_l2 1.60 % / 0.47 % and
+    error_decay 2.95 % / 0.83 % at 16 / 25 across (0.145 % / 0.21 % at 50)."""
     def final(across):
-        ds = sph.run(dict(BOX, particles_across=across, t_end=20.0, output_interval=10.0))
+        ds = sph.run(dict(BOX, particles_across=across, t_end=200.0, output_interval=100.0))
         assert ds.attrs["status"] == "completed"
         return float(ds["error_l2"].values[-1]), float(ds["error_decay"].values[-1])
-    (l2_16, decay_16), (l2_32, decay_32) = final(16), final(32)
-    assert l2_32 < l2_16 / 1.8 and decay_32 < decay_16 / 2.0
-    assert l2_32 < 0.01 and decay_32 < 0.012
+    (l2_16, decay_16), (l2_25, decay_25) = final(16), final(25)
+    assert l2_25 < l2_16 / 3 and decay_25 < decay_16 / 3
+    assert l2_25 < 0.006 and decay_25 < 0.01
+
+
+def lattice_laplacian_error(across):
+    """(relative error of the corrected Morris Laplacian of the Taylor-Green mode on a
+    lattice, h = 1.3 dx, quintic; the same with L_h - c L_h^2; c k^2)."""
+    from sph import kernels
+    k = kernels.get("quintic")
+    dx = 1.0 / across
+    h = 1.3 * dx
+    reach = int(np.ceil(k.support * h / dx)) + 1
+    i, j = np.meshgrid(np.arange(-reach, reach + 1), np.arange(-reach, reach + 1))
+    x, y = i.ravel() * dx, j.ravel() * dx
+    r = np.hypot(x, y)
+    inside = (r > 0) & (r < k.support * h)
+    x, y, r = x[inside], y[inside], r[inside]
+    dwdr = k.sigma[2] / h**3 * np.array([float(kernels.shape_derivative(k.code, q))
+                                          for q in r / h])
+    weight = dx * dx * dwdr / r  # eta -> 0
+    moment = -np.sum(weight * r * r) / 2
+    wave = 2 * np.pi
+    symbol = 2 * np.sum(weight * (1 - np.cos(wave * x) * np.cos(wave * y))) / moment
+    exact = -2 * wave**2
+    c = kernels.smoothing_coefficient(k.code, h, k.support, 2)
+    return symbol / exact - 1, (symbol - c * symbol**2) / exact - 1, c * 2 * wave**2
+
+
+def test_smoothing_coefficient_is_the_lattice_laplacians_leading_error():
+    """The corrected Morris Laplacian of the Taylor-Green mode is 2.5 % / 0.64 % weak at
+    25 / 50 across; c k^2 from the kernel's moments predicts it within 5 %, and
+    L_h - c L_h^2 leaves an error of fourth order (0.089 % at 25 across)."""
+    plain_25, fixed_25, predicted_25 = lattice_laplacian_error(25)
+    plain_50, fixed_50, predicted_50 = lattice_laplacian_error(50)
+    for plain, predicted in ((plain_25, predicted_25), (plain_50, predicted_50)):
+        assert abs(plain + predicted) < 0.05 * predicted
+    assert abs(fixed_25) < 0.001 and abs(fixed_50) < abs(fixed_25) / 10
+
+
+def antuono_rates(system, rho_field):
+    """(Molteni, Antuono) density-diffusion rates at rest for the fluid density field."""
+    n = system.n_fluid
+    system.rho[:n] = rho_field
+    system.vel[:] = 0.0
+    nl = system.nlist
+    out = []
+    for antuono in (False, True):
+        grad, grad_next, drho = (np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(system.n_total))
+        for _ in range(2 if antuono else 1):  # the first pass fills the gradient
+            from sph import equations
+            equations.continuity_rate(system.pos, system.vel, system.rho, n, nl.offsets,
+                                      nl.neighbours, system.mass, system.wall_velocity,
+                                      *system._common(), 0.1, system.c0,
+                                      grad if antuono else None, grad_next, drho)
+            grad, grad_next = grad_next, grad
+        out.append(drho[:n].copy())
+    return out
+
+
+def test_antuono_diffusion_leaves_a_smooth_density_field_nearly_alone_and_conserves():
+    system, _, _ = system_of(dict(BOX, particles_across=32))
+    n = system.n_fluid
+    x = system.pos[:n, 0] / system.periods[0]
+    molteni, antuono = antuono_rates(system, 1000.0 * (1 + 1e-3 * np.sin(2 * np.pi * x)))
+    assert np.abs(antuono).max() < 0.05 * np.abs(molteni).max()
+    rng = np.random.default_rng(1)
+    molteni, antuono = antuono_rates(system, 1000.0 * (1 + 1e-3 * rng.standard_normal(n)))
+    volume = system.mass[:n] / system.rho[:n]
+    for rate in (molteni, antuono):
+        assert abs(np.sum(volume * rate)) < 1e-10 * np.sum(volume * np.abs(rate))
+    assert np.sum(antuono * (system.rho[:n] - 1000.0)) < 0  # still smooths noise
+
+
+def test_smoothing_correction_vanishes_for_a_uniform_previous_viscous_field():
+    """-c L_h f is zero for a uniform f: the corrected forces equal the plain ones."""
+    system, _, _ = system_of(dict(BOX, smoothing_correction="on"))
+    c = system.smoothing_c
+    assert c > 0.0
+    system.viscous[:] = (5e-4, 7e-4)
+    system.compute_forces()  # swaps the buffers: system.viscous is now this pass's nu L_h u
+    corrected = system.acc.copy()
+    system.smoothing_c = 0.0
+    system.compute_forces()
+    assert np.allclose(corrected, system.acc, rtol=0, atol=1e-9 * np.abs(system.acc).max())
+    system.smoothing_c = c
+    system.viscous[:] = 0.0
+    system.viscous[0] = (1e-3, 0.0)  # a peak: the correction acts on it and its neighbours
+    system.compute_forces()
+    assert not np.allclose(corrected, system.acc)
+
+
+def test_smoothing_correction_reduces_the_taylor_green_decay_error():
+    """Re 100, 24 across, t v0/L = 0.4: the decay error with and without the correction."""
+    def decay(mode):
+        ds = sph.run(dict(BOX, particles_across=24, t_end=40.0, output_interval=20.0,
+                          smoothing_correction=mode))
+        assert ds.attrs["status"] == "completed"
+        return float(ds["error_decay"].values[-1]), float(ds["error_l2"].values[-1])
+    (d_on, l2_on), (d_off, l2_off) = decay("auto"), decay("none")
+    assert d_on < 0.5 * d_off and l2_on < l2_off
