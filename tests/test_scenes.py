@@ -9,7 +9,8 @@ import sph
 from sph import params, scenes
 from sph.solver import build_system, plan, start
 
-CORE = ["equations.py", "integrator.py", "neighbours.py", "solver.py", "measure.py", "io.py"]
+CORE = ["equations.py", "integrator.py", "neighbours.py", "solver.py", "measure.py", "io.py",
+        "regularisation.py", "budget.py"]
 
 
 def test_every_scene_name_has_its_module():
