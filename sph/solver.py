@@ -120,7 +120,7 @@ def relax(system: System, scene: scenes.Scene, p: dict, info: dict) -> dict:
     """The relaxation stage before t = 0 (sph.regularisation.relax), then the scene's
     initial velocity and pressure at the settled positions. Returns what to record."""
     if not info["relaxation_on"]:
-        return dict(relaxation="none", relaxation_iterations=0,
+        return dict(relaxation_applied="none", relaxation_iterations=0,
                     relaxation_initial_residual=math.nan, relaxation_residual=math.nan,
                     relaxation_seconds=0.0)
     started = clock.perf_counter()
@@ -134,7 +134,7 @@ def relax(system: System, scene: scenes.Scene, p: dict, info: dict) -> dict:
         system.vforce[:n] = velocity
         system.rho[:n] = [density_from_pressure(x, system.rho0, system.c0, system.gamma,
                                                 system.tait) for x in pressure]
-    return dict(relaxation="shifting along the concentration gradient, walls fixed "
+    return dict(relaxation_applied="shifting along the concentration gradient, walls fixed "
                 "(sph.regularisation.relax)", relaxation_iterations=used,
                 relaxation_initial_residual=first, relaxation_residual=residual,
                 relaxation_seconds=clock.perf_counter() - started)
@@ -210,8 +210,10 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         divergence_time=failed_at, divergence_step=failed_step,
         exact_solution=scene.exact_source if scene.exact_velocity else "",
         no_exact_reason=scene.no_exact_reason,
-        **relaxed, shifting="delta-plus (Sun et al. 2017) with Taylor correction"
-        if info["shifting_on"] else "none", density_diffusion=info["density_diffusion_delta"],
+        # what the auto settings resolved to (the parameters keep their own names)
+        **relaxed, shifting_applied="delta-plus (Sun et al. 2017) with Taylor correction"
+        if info["shifting_on"] else "none",
+        density_diffusion_applied=info["density_diffusion_delta"],
         smoothing_correction=system.smoothing_c,
         density_diffusion_form="antuono" if system.antuono else "molteni",
         wall_seconds=clock.perf_counter() - started, params_hash=parameter_hash(p))

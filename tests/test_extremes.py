@@ -78,7 +78,7 @@ def test_disordered_start_with_the_defaults_is_stable_and_accurate(layout, jitte
     for mass in ("consistent", "lattice"):
         ds = run(layout=layout, jitter=jitter, particle_mass=mass)
         assert ds.attrs["status"] == "completed"
-        assert ds.attrs["relaxation"] != "none" and ds.attrs["shifting"] != "none"
+        assert ds.attrs["relaxation_applied"] != "none" and ds.attrs["shifting_applied"] != "none"
         assert final_error(ds) < 0.02
 
 

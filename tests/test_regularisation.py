@@ -89,7 +89,7 @@ def test_shifting_never_moves_a_particle_across_a_wall():
 def test_shifting_run_conserves_mass_and_keeps_particles_inside():
     ds = sph.run(dict(CHANNEL, jitter=0.3, v0=0.1, t_end=0.002, output_interval=0.001))
     assert ds.attrs["status"] == "completed"
-    assert ds.attrs["shifting"] != "none"
+    assert ds.attrs["shifting_applied"] != "none"
     system, _, _ = system_of(dict(CHANNEL, jitter=0.3, v0=0.1))
     mass = system.mass.sum()
     for _ in range(50):
@@ -152,7 +152,7 @@ def test_relaxation_settles_a_random_layout_inside_the_walls():
 def test_relaxation_is_recorded_and_the_random_run_starts_at_rest_density():
     ds = sph.run(dict(CHANNEL, layout="random"))
     assert ds.attrs["status"] == "completed"
-    assert ds.attrs["relaxation"] != "none"
+    assert ds.attrs["relaxation_applied"] != "none"
     assert ds.attrs["relaxation_residual"] < ds.attrs["relaxation_initial_residual"]
     assert ds.attrs["initial_density_deviation"] < 1e-6  # consistent masses after relaxing
 
@@ -173,7 +173,7 @@ def test_creeping_flow_on_a_lattice_runs_without_remedies_and_unchanged():
                        smoothing_correction="none"))
     assert np.array_equal(default["velocity_x"].values, off["velocity_x"].values)
     assert np.array_equal(default["error_l2"].values, off["error_l2"].values)
-    assert default.attrs["shifting"] == "none" and default.attrs["relaxation"] == "none"
+    assert default.attrs["shifting_applied"] == "none" and default.attrs["relaxation_applied"] == "none"
 
 
 def test_auto_turns_the_remedies_on_where_a_case_needs_them():
@@ -296,3 +296,11 @@ def test_smoothing_correction_reduces_the_taylor_green_decay_error():
         return float(ds["error_decay"].values[-1]), float(ds["error_l2"].values[-1])
     (d_on, l2_on), (d_off, l2_off) = decay("auto"), decay("none")
     assert d_on < 0.5 * d_off and l2_on < l2_off
+
+
+def test_what_auto_resolved_to_does_not_hide_the_parameter():
+    """The case file keeps the parameter as given (auto) beside what it resolved to."""
+    ds = sph.run(dict(particles_across=10, length_ratio=0, jitter=0.1, t_end=0.01,
+                      output_interval=0.01))
+    assert ds.attrs["shifting"] == "auto" and ds.attrs["relaxation"] == "auto"
+    assert ds.attrs["shifting_applied"] != "none" and ds.attrs["relaxation_applied"] != "none"
