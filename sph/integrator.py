@@ -13,9 +13,19 @@ from . import equations, neighbours, regularisation
 WALL_BETA_MAX = 1e3  # the lattice keeps d_a >= dx/2, so the exact extrapolation is never clamped
 
 
-def stable_time_step(h, c0, v_max, force, nu, dt_factor):
-    """dt_factor x min(0.25 h/(c0 + v), 0.25 sqrt(h/|F|), 0.125 h^2/nu) (Morris 1997, eqs 10-12)."""
-    limits = [0.25 * h / (c0 + v_max), 0.125 * h * h / nu]
+#: wall layers at every kernel's default h/dx, where the default dt_factors were measured
+REFERENCE_WALL_LAYERS = 3
+
+
+def stable_time_step(h, c0, v_max, force, nu, dt_factor, wall_layers=0):
+    """dt_factor x min(0.25 h/(c0 + v), 0.25 sqrt(h/|F|), 0.125 h^2/nu x w) (Morris 1997,
+    eqs 10-12), w = min(1, 3 / wall_layers). The wall term of the viscous operator grows
+    with the extrapolation factor 1 + d_b/d_a, up to 2 x wall_layers for a fluid particle
+    dx/2 from the wall, so a wider support (more layers) stiffens it: measured at 20
+    across, quintic is stable to dt_factor 2 at h = 0.8 dx (3 layers) but only to 1 at
+    1.5 dx (5 layers), cubic to 0.75 at 2 dx (4 layers); w keeps the defaults stable."""
+    stiffening = max(1.0, wall_layers / REFERENCE_WALL_LAYERS)
+    limits = [0.25 * h / (c0 + v_max), 0.125 * h * h / nu / stiffening]
     if force != 0.0:
         limits.append(0.25 * math.sqrt(h / abs(force)))
     return dt_factor * min(limits)

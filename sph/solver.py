@@ -30,7 +30,8 @@ def plan(params: dict) -> dict:
     v_ref = g["reference_speed"]
     c0 = p["sound_speed_factor"] * v_ref
     dt_factor = p["dt_factor"] if p["dt_factor"] is not None else kernel.default_dt_factor(g["dim"])
-    dt_max = stable_time_step(g["h"], c0, v_ref, force, p["viscosity"], dt_factor)
+    dt_max = stable_time_step(g["h"], c0, v_ref, force, p["viscosity"], dt_factor,
+                              g["wall_layers"])
     budget.check_steps(params or {}, p, dt_max)  # refuses before the counts below overflow
     steps_per_output = max(1, math.ceil(p["output_interval"] / dt_max * (1 - 1e-12)))
     outputs = int(math.floor(p["t_end"] / p["output_interval"] * (1 + 1e-12)))

@@ -112,3 +112,11 @@ def test_tiny_sound_speed_completes_but_loses_accuracy():
     tiny = run(particles_across=16, sound_speed_factor=0.1)
     assert tiny.attrs["status"] == "completed"
     assert final_error(tiny) > 0.05 and final_error(tiny) > 10 * reference
+
+
+@pytest.mark.parametrize("kernel,h_over_dx", [("quintic", 2.5), ("cubic", 2.5)])
+def test_wide_support_is_stable_with_the_default_time_step(kernel, h_over_dx):
+    """More wall layers stiffen the wall term; the step shrinks with them (sph.integrator):
+    before that, quintic at h = 1.5 dx and dt_factor 1.5 diverged within 0.1 s."""
+    ds = run(kernel=kernel, h_over_dx=h_over_dx, particles_across=12)
+    assert ds.attrs["status"] == "completed" and final_error(ds) < 0.01
