@@ -356,15 +356,16 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: time step / stable estimate min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu)
-                    (null = the kernel's default, see sph.kernels) [-]
+                  description: time step / stable estimate min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu
+                    / max(1, wall layers / 3)) (null = the kernel's default, see sph.kernels) [-]
                   type:
                   - number
                   - 'null'
                   exclusiveMinimum: 0.0
                   maximum: 100.0
                 description: 'values to sweep: time step / stable estimate min(0.25 h/(c0+v), 0.25 sqrt(h/F),
-                  0.125 h^2/nu) (null = the kernel''s default, see sph.kernels) [-]'
+                  0.125 h^2/nu / max(1, wall layers / 3)) (null = the kernel''s default, see sph.kernels)
+                  [-]'
               particle_mass:
                 type: array
                 minItems: 1
@@ -797,8 +798,8 @@ properties:
                 exclusiveMinimum: 0.0
                 maximum: 10000.0
               dt_factor:
-                description: time step / stable estimate min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu)
-                  (null = the kernel's default, see sph.kernels) [-]
+                description: time step / stable estimate min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu
+                  / max(1, wall layers / 3)) (null = the kernel's default, see sph.kernels) [-]
                 type:
                 - number
                 - 'null'
