@@ -227,11 +227,11 @@ studies:
       output_interval: 0.01
     case_notebooks: false
   lean_fixed_h:
-    description: "Lean: the thesis grid with the thesis's fixed smoothing length h = 1.73e-4 m (compare with study thesis, h proportional to the spacing)"
+    description: "Lean: the thesis grid with the thesis's fixed smoothing length h = 1.73e-4 m (compare with study thesis, h proportional to the spacing); 6400 particles left out: the fixed h is 8 dx there (1800 neighbours, 24 wall layers), 336 s for one case on one core"
     analysis: lean
     grid:
       kernel: [gaussian, quadratic]
-      particles: [900, 2500, 6400]
+      particles: [900, 2500]
       diameter: [1.0e-3, 2.0e-3]
     fixed:
       smoothing_length: 1.73e-4
