@@ -56,23 +56,25 @@ def remedies(p: dict, g: dict, density_method: str) -> dict:
     on for a disordered start, and where the scene asks for them (``g["auto"]``: the
     vortex, whose particles leave any lattice)."""
     disordered = p["layout"] == "random" or p["jitter"] > 0
+    scene_choice = g.get("auto", {})
+
+    def chosen(name, default=False):
+        return p[name] == "on" or (p[name] == "auto" and scene_choice.get(name, default))
+
     # Not in the channel at Re 100 on a lattice: there the rows slide past each other
     # and shifting raised the error from 3.6 % to 10 % (20 across, README)
-    shifting = p["shifting"] == "on" or (p["shifting"] == "auto" and (
-        disordered or g.get("auto", {}).get("shifting", False)))
+    shifting = chosen("shifting", disordered)
+    relaxation = chosen("relaxation", disordered)
     continuity = density_method == "continuity"
     delta = p["density_diffusion"]
     if delta is None:
         delta = 0.1 if continuity else 0.0
-    relaxation = p["relaxation"] == "on" or (p["relaxation"] == "auto" and disordered)
-    smoothing = p["smoothing_correction"] == "on" or (
-        p["smoothing_correction"] == "auto" and g.get("auto", {}).get("smoothing_correction", False))
+    form = p["density_diffusion_form"]
+    if form == "auto":
+        form = scene_choice.get("density_diffusion_form", "molteni")
     return dict(shifting_on=shifting, density_diffusion_delta=delta if continuity else 0.0,
-                relaxation_on=relaxation, smoothing_correction_on=smoothing,
-                density_diffusion_antuono=continuity and delta > 0 and (
-                    p["density_diffusion_form"] == "antuono" or (
-                        p["density_diffusion_form"] == "auto"
-                        and g.get("auto", {}).get("density_diffusion_form") == "antuono")))
+                relaxation_on=relaxation, smoothing_correction_on=chosen("smoothing_correction"),
+                density_diffusion_antuono=continuity and delta > 0 and form == "antuono")
 
 
 def build_system(info: dict) -> tuple[System, scenes.Scene]:
@@ -107,7 +109,8 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         wall_model=equations.WALL_MODELS[p["wall_velocity"]],
         skin=info["neighbour_skin"] * scene.sizes["dx"], corrected=p["laplacian_correction"],
         shift_coefficient=p["shifting_coefficient"] if info["shifting_on"] else 0.0,
-        shift_speed=scene.reference_speed, shift_interval=p["shifting_interval"], delta=info["density_diffusion_delta"],
+        shift_speed=scene.reference_speed, shift_interval=p["shifting_interval"],
+        delta=info["density_diffusion_delta"],
         dx=scene.sizes["dx"], antuono=info["density_diffusion_antuono"],
         smoothing_c=kernels.smoothing_coefficient(kernel.code, h, kernel.support, dim)
         if info["smoothing_correction_on"] else 0.0)
