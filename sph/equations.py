@@ -35,6 +35,16 @@ def minimum_image(d, period):
 
 
 @njit(cache=True, inline="always")
+def wrap(x, period):
+    """x folded into [0, period) along a periodic axis (period > 0), unchanged otherwise."""
+    if period > 0.0:
+        x -= period * math.floor(x / period)
+        if x >= period:  # floor rounding can leave x == period
+            x -= period
+    return x
+
+
+@njit(cache=True, inline="always")
 def separation(pos, a, b, periods):
     """(x, y, z, |r|) of r_a - r_b, nearest periodic image; z = 0 in 2D."""
     rx = minimum_image(pos[a, 0] - pos[b, 0], periods[0])
@@ -403,14 +413,9 @@ def kick_drift(pos, vel, predicted, acc, n_fluid, dt, periods, reference):
             half = vel[a, c] + 0.5 * dt * acc[a, c]
             vel[a, c] = half
             predicted[a, c] = half + 0.5 * dt * acc[a, c]
-            x = pos[a, c] + dt * half
-            period = periods[c]
-            if period > 0.0:
-                x -= period * math.floor(x / period)
-                if x >= period:  # floor rounding can leave x == period
-                    x -= period
+            x = wrap(pos[a, c] + dt * half, periods[c])
             pos[a, c] = x
-            d = minimum_image(x - reference[a, c], period)
+            d = minimum_image(x - reference[a, c], periods[c])
             moved += d * d
         largest = max(largest, moved)
     return math.sqrt(largest)

@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .equations import kernel_norm, minimum_image, separation, third
+from .equations import kernel_norm, minimum_image, separation, third, wrap
 from .kernels import shape, shape_derivative
 
 TENSILE_R, TENSILE_N = 0.2, 4  # Sun et al. 2017 anti-clustering term (Monaghan 2000)
@@ -134,14 +134,9 @@ def apply_shift(pos, dr, n_fluid, periods, reference):
     for a in range(n_fluid):
         moved = 0.0
         for c in range(dim):
-            x = pos[a, c] + dr[a, c]
-            period = periods[c]
-            if period > 0.0:
-                x -= period * math.floor(x / period)
-                if x >= period:
-                    x -= period
+            x = wrap(pos[a, c] + dr[a, c], periods[c])
             pos[a, c] = x
-            d = minimum_image(x - reference[a, c], period)
+            d = minimum_image(x - reference[a, c], periods[c])
             moved += d * d
         largest = max(largest, moved)
     return math.sqrt(largest)

@@ -253,8 +253,9 @@ def write_landing_section(out: str | Path, case_files: Mapping[str, str | Path])
     from .report import _escape
 
     table = comparison_table(case_files)
-    first = table.iloc[0]
-    exact = planar_against_round(first.diameter, _viscosity(case_files), _v0(case_files))
+    attrs = load_case(next(iter(case_files.values()))).attrs
+    exact = planar_against_round(table.iloc[0].diameter, float(attrs["viscosity"]),
+                                 float(attrs["v0"]))
     text = ("<h2 id='channel-pipe'>Planar channel against round pipe</h2>\n"
             f"<p>{_escape(sentence(table, exact))}</p>\n"
             "<p><a href='channel_pipe/analysis.html'>Channel against pipe page</a></p>\n")
@@ -263,10 +264,3 @@ def write_landing_section(out: str | Path, case_files: Mapping[str, str | Path])
     out.write_text(text, encoding="utf-8")
     return text
 
-
-def _viscosity(case_files) -> float:
-    return float(load_case(next(iter(case_files.values()))).attrs["viscosity"])
-
-
-def _v0(case_files) -> float:
-    return float(load_case(next(iter(case_files.values()))).attrs["v0"])
