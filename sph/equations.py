@@ -56,6 +56,15 @@ def separation(pos, a, b, periods):
 
 
 @njit(cache=True, inline="always")
+def inverse_or_zero(r):
+    """1/r, 0 for coincident particles. With it, and kernels that vanish beyond their
+    support (sph.kernels), the pair loops take every candidate of the Verlet list without
+    a branch on the distance: in a disordered list that branch mispredicted so often that
+    skipping the ~25 % of candidates outside the support cost more than computing them."""
+    return 1.0 / r if r > 0.0 else 0.0
+
+
+@njit(cache=True, inline="always")
 def third(array, i, periods):
     """array[i, 2] in 3D, 0 in 2D."""
     if len(periods) == 3:
@@ -107,77 +116,30 @@ def summation_density(pos, n_fluid, offsets, neighbours, mass, kcode, h, sigma, 
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
             q = separation(pos, a, b, periods)[3] * inv_h
-            if q < support:
-                total += mass[b] * shape(kcode, q)
+            total += mass[b] * shape(kcode, q)
         rho[a] = norm * total
         state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2)
 
 
 @njit(parallel=True, cache=True)
-def continuity_rate(pos, vel, rho, n_fluid, offsets, neighbours, mass, wall_velocity, kcode, h,
-                    sigma, support, periods, delta, c0, grad_rho, grad_rho_out, drho):
-    """drho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab (Monaghan 1992); a wall neighbour
-    moves with its wall surface (Adami et al. 2012). With ``delta`` > 0 the density
-    diffusion of Molteni & Colagrossi 2009 (sph.regularisation.density_diffusion) is added
-    in the same pass over the neighbours. With ``grad_rho`` (not None) its density
-    difference is Antuono et al. 2010's (CPC 181, eq. 5), rho_a - rho_b - (g_a + g_b) . r_ab / 2,
-    which vanishes for a linear density field, with g = sum_b V_b (rho_b - rho_a) grad_a W_ab
-    (fluid neighbours) from the previous pass; this pass's g goes to ``grad_rho_out``."""
-    norm = kernel_norm(sigma, h, periods) / h
-    scale = 2.0 * delta * h * c0
-    diffuse = delta > 0.0
-    for a in prange(n_fluid):
-        total = 0.0
-        diffusion = 0.0
-        gx = 0.0
-        gy = 0.0
-        gz = 0.0
-        for k in range(offsets[a], offsets[a + 1]):
-            b = neighbours[k]
-            rx, ry, rz, r = separation(pos, a, b, periods)
-            q = r / h
-            if q < support and r > 0.0:
-                if b < n_fluid:
-                    vx, vy, vz = vel[b, 0], vel[b, 1], third(vel, b, periods)
-                else:
-                    w = b - n_fluid
-                    vx, vy, vz = (wall_velocity[w, 0], wall_velocity[w, 1],
-                                  third(wall_velocity, w, periods))
-                dw = norm * shape_derivative(kcode, q) / r
-                total += mass[b] * dw * ((vel[a, 0] - vx) * rx + (vel[a, 1] - vy) * ry
-                                         + (third(vel, a, periods) - vz) * rz)
-                if diffuse and b < n_fluid:
-                    difference = rho[a] - rho[b]
-                    if grad_rho is not None:
-                        gb = mass[b] / rho[b] * dw
-                        gx -= gb * difference * rx
-                        gy -= gb * difference * ry
-                        gz -= gb * difference * rz
-                        difference -= 0.5 * ((grad_rho[a, 0] + grad_rho[b, 0]) * rx
-                                             + (grad_rho[a, 1] + grad_rho[b, 1]) * ry
-                                             + (third(grad_rho, a, periods)
-                                                + third(grad_rho, b, periods)) * rz)
-                    diffusion += mass[b] / rho[b] * difference * dw
-        drho[a] = total + scale * diffusion
-        if grad_rho is not None:
-            grad_rho_out[a, 0] = gx
-            grad_rho_out[a, 1] = gy
-            if len(periods) == 3:
-                grad_rho_out[a, 2] = gz
-
-
-@njit(parallel=True, cache=True)
 def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, wall_velocity,
-                      kcode, h, sigma, support, periods, force, rho0, c0, gamma, tait,
-                      inv_rho, p_over_rho2):
+                      wall_normal, kcode, h, sigma, support, periods, force, rho0, c0, gamma,
+                      tait, inv_rho, p_over_rho2):
     """Wall pressure, density and mirrored velocity from the fluid (Adami et al. 2012, eqs 22, 27).
 
-    p_w = (sum_f p_f W_wf + g . sum_f rho_f r_wf W_wf) / sum_f W_wf with g the body force
-    (walls move at constant velocity); v_w = 2 u_wall - sum_f v_f W_wf / sum_f W_wf.
+    p_w = (sum_f p_f W_wf + g_n sum_f rho_f (r_wf . n) W_wf) / sum_f W_wf with g_n = g . n
+    the body force along the wall normal n (walls move at constant velocity);
+    v_w = 2 u_wall - sum_f v_f W_wf / sum_f W_wf. Adami's head uses all of g, which
+    assumes hydrostatic balance; a force along the wall is balanced by wall shear, not by
+    a pressure gradient, and its head term made a sawtooth wall pressure that pushed the
+    rows sliding past the wall (channel at Re 100: 3.6 % slow at 20 across).
     """
     norm = kernel_norm(sigma, h, periods)
     three = len(periods) == 3
     for w in prange(n_fluid, n_total):
+        s = w - n_fluid
+        nx, ny, nz = wall_normal[s, 0], wall_normal[s, 1], third(wall_normal, s, periods)
+        g_normal = force[0] * nx + force[1] * ny + force[-1] * nz  # nz = 0 in 2D
         weight = 0.0
         pressure = 0.0
         head = 0.0
@@ -188,17 +150,15 @@ def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, w
             f = neighbours[k]
             rx, ry, rz, r = separation(pos, w, f, periods)
             q = r / h
-            if q < support:
-                wf = norm * shape(kcode, q)
-                weight += wf
-                pressure += p[f] * wf
-                head += rho[f] * (force[0] * rx + force[1] * ry + force[-1] * rz) * wf  # rz = 0 in 2D
-                ux += vel[f, 0] * wf
-                uy += vel[f, 1] * wf
-                uz += third(vel, f, periods) * wf
-        s = w - n_fluid
+            wf = norm * shape(kcode, q)
+            weight += wf
+            pressure += p[f] * wf
+            head += rho[f] * (rx * nx + ry * ny + rz * nz) * wf
+            ux += vel[f, 0] * wf
+            uy += vel[f, 1] * wf
+            uz += third(vel, f, periods) * wf
         if weight > 0.0:
-            p[w] = (pressure + head) / weight
+            p[w] = (pressure + g_normal * head) / weight
             vel[w, 0] = 2.0 * wall_velocity[s, 0] - ux / weight
             vel[w, 1] = 2.0 * wall_velocity[s, 1] - uy / weight
             if three:
@@ -234,8 +194,10 @@ def quadratic_difference(du, g, depth_a, depth_b, curvature):
 def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighbours,
                   wall_normal, wall_distance, wall_velocity, wall_curvature, wall_axis, kcode, h, sigma, support, periods,
                   nu, eta2, force, alpha, c0, wall_model, beta_max, correction, moment,
-                  smoothing_c, viscous_prev, viscous_out, acc):
-    """Pressure gradient, laminar viscosity, artificial viscosity and body force.
+                  smoothing_c, viscous_prev, viscous_out, acc, rho, diffusion_scale, grad_rho,
+                  grad_rho_out, drho):
+    """Pressure gradient, laminar viscosity, artificial viscosity and body force, and
+    (``drho`` not None) the continuity density's rate in the same pass.
 
     Pressure: -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab (thesis eq. 1.36).
     Viscosity: sum_b m_b (mu_a + mu_b)/(rho_a rho_b) r_ab.grad_a W_ab/(r^2 + eta^2) v_ab
@@ -262,6 +224,14 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
     old), and this pass's nu L_h u is written to ``viscous_out``. ``viscous_prev`` None
     switches it off in a separate compilation (numba prunes the ``is None`` branches), so
     the uncorrected loop is the same machine code as without the correction.
+    Continuity (``drho``): drho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab (Monaghan 1992),
+    a wall neighbour moving with its wall surface (Adami et al. 2012), plus
+    ``diffusion_scale`` (= 2 delta h c0) x sum_b V_b (rho_a - rho_b) r_ab . grad_a W_ab / r^2
+    over fluid neighbours (Molteni & Colagrossi 2009, eq. 9); with ``grad_rho`` (not None)
+    the density difference is Antuono et al. 2010's (CPC 181, eq. 5), rho_a - rho_b -
+    (g_a + g_b) . r_ab / 2, zero for a linear density field, g = sum_b V_b (rho_b - rho_a)
+    grad_a W_ab (fluid neighbours) from the previous pass; this pass's g goes to
+    ``grad_rho_out``. ``rho`` is the density the pressure came from.
     """
     norm = kernel_norm(sigma, h, periods) / h
     inv_h = 1.0 / h
@@ -286,6 +256,9 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
         sy = 0.0
         sz = 0.0
         fa0 = fa1 = fa2 = 0.0
+        rate = 0.0
+        diffusion = 0.0
+        g0 = g1 = g2 = 0.0
         if viscous_prev is not None:
             fa0 = viscous_prev[a, 0]
             fa1 = viscous_prev[a, 1]
@@ -295,8 +268,6 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
             rx, ry, rz, r = separation(pos, a, b, periods)
             r2 = r * r
             q = r * inv_h
-            if q >= support or r == 0.0:
-                continue
             dwdr = norm * shape_derivative(kcode, q)
             smoothed = r * dwdr / (r2 + eta2)  # r_ab . grad W / (r^2 + eta^2)
             mb = mass[b]
@@ -346,7 +317,30 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
                         vx = quadratic_difference(dux, gx, depth_a, depth_b, curvature)
                         vy = quadratic_difference(duy, gy, depth_a, depth_b, curvature)
                         vz = quadratic_difference(duz, gz, depth_a, depth_b, curvature)
-            pressure = -mb * (pa + p_over_rho2[b]) * dwdr / r
+            inv_r = inverse_or_zero(r)
+            if drho is not None:
+                dw = dwdr * inv_r
+                if b < n_fluid:
+                    rate += mb * dw * ((ua - vel[b, 0]) * rx + (va - vel[b, 1]) * ry
+                                       + (wa - third(vel, b, periods)) * rz)
+                    if diffusion_scale > 0.0:
+                        difference = rho[a] - rho[b]
+                        if grad_rho is not None:
+                            gb = mb * inv_rho[b] * dw * difference
+                            g0 -= gb * rx
+                            g1 -= gb * ry
+                            g2 -= gb * rz
+                            difference -= 0.5 * ((grad_rho[a, 0] + grad_rho[b, 0]) * rx
+                                                 + (grad_rho[a, 1] + grad_rho[b, 1]) * ry
+                                                 + (third(grad_rho, a, periods)
+                                                    + third(grad_rho, b, periods)) * rz)
+                        diffusion += mb * inv_rho[b] * difference * dw
+                else:
+                    w = b - n_fluid
+                    rate += mb * dw * ((ua - wall_velocity[w, 0]) * rx
+                                       + (va - wall_velocity[w, 1]) * ry
+                                       + (wa - third(wall_velocity, w, periods)) * rz)
+            pressure = -mb * (pa + p_over_rho2[b]) * dwdr * inv_r
             viscous = mb * scale * nu * (inv_rho_a + inv_rho[b]) * smoothed
             ax += pressure * rx + viscous * vx
             ay += pressure * ry + viscous * vy
@@ -365,7 +359,7 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
                 if vr < 0.0:
                     mu_ab = h * vr / (r2 + 0.01 * h * h)
                     pi_ab = -alpha * c0 * mu_ab * 2.0 / (1.0 / inv_rho_a + 1.0 / inv_rho[b])
-                    f = -mb * pi_ab * dwdr / r
+                    f = -mb * pi_ab * dwdr * inv_r
                     ax += f * rx
                     ay += f * ry
                     az += f * rz
@@ -383,6 +377,13 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
             if three:
                 viscous_out[a, 2] = lz
         moment[a] = inv_dim * second_moment
+        if drho is not None:
+            drho[a] = rate + diffusion_scale * diffusion
+            if grad_rho is not None:
+                grad_rho_out[a, 0] = g0
+                grad_rho_out[a, 1] = g1
+                if three:
+                    grad_rho_out[a, 2] = g2
 
 
 @njit(parallel=True, cache=True)

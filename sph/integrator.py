@@ -17,18 +17,20 @@ WALL_BETA_MAX = 1e3  # the lattice keeps d_a >= dx/2, so the exact extrapolation
 REFERENCE_WALL_LAYERS = 3
 
 
-def stable_time_step(h, c0, v_max, force, nu, dt_factor, wall_layers=0):
-    """dt_factor x min(0.25 h/(c0 + v), 0.25 sqrt(h/|F|), 0.125 h^2/nu x w) (Morris 1997,
-    eqs 10-12), w = min(1, 3 / wall_layers). The wall term of the viscous operator grows
+def stable_time_step(h, c0, v_max, force, nu, dt_factor, wall_layers=0, acoustic_factor=None):
+    """min(a 0.25 h/(c0 + v), f 0.25 sqrt(h/|F|), f 0.125 h^2/nu x w) (Morris 1997,
+    eqs 10-12) with f = dt_factor, a = acoustic_factor (None = dt_factor), w = min(1, 3 /
+    wall_layers). The wall term of the viscous operator grows
     with the extrapolation factor 1 + d_b/d_a, up to 2 x wall_layers for a fluid particle
     dx/2 from the wall, so a wider support (more layers) stiffens it: measured at 20
     across, quintic is stable to dt_factor 2 at h = 0.8 dx (3 layers) but only to 1 at
     1.5 dx (5 layers), cubic to 0.75 at 2 dx (4 layers); w keeps the defaults stable."""
     stiffening = max(1.0, wall_layers / REFERENCE_WALL_LAYERS)
-    limits = [0.25 * h / (c0 + v_max), 0.125 * h * h / nu / stiffening]
+    acoustic = dt_factor if acoustic_factor is None else acoustic_factor
+    limits = [acoustic * 0.25 * h / (c0 + v_max), dt_factor * 0.125 * h * h / nu / stiffening]
     if force != 0.0:
-        limits.append(0.25 * math.sqrt(h / abs(force)))
-    return dt_factor * min(limits)
+        limits.append(dt_factor * 0.25 * math.sqrt(h / abs(force)))
+    return min(limits)
 
 
 @dataclass
@@ -134,7 +136,7 @@ class System:
         if self.n_total > self.n_fluid:
             equations.extrapolate_walls(self.pos, self.vforce, self.rho, self.p, self.n_fluid,
                                         self.n_total, nl.offsets, nl.neighbours,
-                                        self.wall_velocity, *self._common(), self.force, *eos,
+                                        self.wall_velocity, self.wall_normal, *self._common(), self.force, *eos,
                                         self.inv_rho, self.p_over_rho2)
             self.calls["extrapolate_walls"] += 1
         equations.accelerations(self.pos, self.vforce, self.inv_rho, self.p_over_rho2,
@@ -144,8 +146,17 @@ class System:
                                 self.c0, self.wall_model, WALL_BETA_MAX, self.correction,
                                 self.moment, self.smoothing_c,
                                 self.viscous if self.smoothing_c > 0.0 else None,
-                                self.viscous_next, self.acc)
+                                self.viscous_next, self.acc, self.rho,
+                                2.0 * self.delta * self.h * self.c0,
+                                self.grad_rho if self.antuono else None, self.grad_rho_next,
+                                None if self.summation else self.drho)
         self.calls["accelerations"] += 1
+        if not self.summation:
+            self.calls["continuity_rate"] += 1  # fused into the acceleration pass
+            if self.delta > 0.0:
+                self.calls["density_diffusion"] += 1
+            if self.antuono:
+                self.grad_rho, self.grad_rho_next = self.grad_rho_next, self.grad_rho
         if self.smoothing_c > 0.0:
             self.viscous, self.viscous_next = self.viscous_next, self.viscous
         if self.corrected:
@@ -167,26 +178,21 @@ class System:
         if self.shift_coefficient > 0.0 and self.steps_taken % self.shift_interval == 0:
             self.shift_particles(dt * self.shift_interval)
         if not self.summation:
-            nl = self.nlist
-            # the rate at the end of the step (drifted positions, predicted velocity), then
-            # the trapezoidal rule like the velocity's: rho_{n+1} = rho_n + dt (D_n + D_{n+1})/2.
-            # (The rate at x_{n+1} with v_{n+1/2} alone is first order in dt: at Re 100 it
-            # was most of the vortex's decay error at 32 across.)
-            equations.continuity_rate(self.pos, self.vforce, self.rho, n, nl.offsets,
-                                      nl.neighbours, self.mass, self.wall_velocity,
-                                      *self._common(), self.delta, self.c0,
-                                      self.grad_rho if self.antuono else None,
-                                      self.grad_rho_next, self.drho)
-            if self.antuono:
-                self.grad_rho, self.grad_rho_next = self.grad_rho_next, self.grad_rho
-            self.calls["continuity_rate"] += 1
-            if self.delta > 0.0:
-                self.calls["density_diffusion"] += 1  # fused into continuity_rate
+            # continuity density: the forces see the predicted rho_n + dt D_n (as they see
+            # v_n + dt a_n), their pass gives D_{n+1}, and then the trapezoidal rule like the
+            # velocity's: rho_{n+1} = rho_n + dt (D_n + D_{n+1}) / 2. (The rate at x_{n+1}
+            # with v_{n+1/2} alone is first order in dt: at Re 100 it was most of the
+            # vortex's decay error at 32 across.) One pair pass instead of two.
             if self.drho_previous is None:
                 self.drho_previous = self.drho[:n].copy()
-            self.rho[:n] += 0.5 * dt * (self.drho_previous + self.drho[:n])
-            self.drho_previous[:] = self.drho[:n]
+            rho_n = self.rho[:n].copy()
+            self.rho[:n] += dt * self.drho_previous
         self.compute_forces()
+        if not self.summation:
+            self.rho[:n] = rho_n + 0.5 * dt * (self.drho_previous + self.drho[:n])
+            self.drho_previous[:] = self.drho[:n]
+            equations.equation_of_state(self.rho, n, self.rho0, self.c0, self.gamma, self.tait,
+                                        self.p, self.inv_rho, self.p_over_rho2)
         equations.kick(self.vel, self.acc, n, 0.5 * dt)
 
     def shift_particles(self, dt):

@@ -16,6 +16,13 @@ from numba import njit
 
 _E9 = math.exp(-9.0)
 
+# Where the sound speed limits the step (Taylor-Green at Re 100, 50 across, t v0/L = 2,
+# every kernel at its h there), twice the default dt_factor is stable with errors within
+# 15 % of the default's (quintic 0.177 / 0.143 / 0.250 % l2 / l1 / decay against 0.140 /
+# 0.112 / 0.192 %); quintic at 2.7x the default (dt_factor 4) is 30x less accurate and at
+# 3.3x diverges. Not measured in 3D (the pipe's step is viscous-limited): 1 there.
+ACOUSTIC_MARGIN = 2.0
+
 
 @dataclass(frozen=True)
 class Kernel:
@@ -52,6 +59,11 @@ class Kernel:
 
     def default_dt_factor(self, dim: int) -> float:
         return self.dt_factor if dim < 3 else self.dt_factor_3d
+
+    def default_acoustic_dt_factor(self, dim: int) -> float:
+        """Factor of the sound-speed limit 0.25 h / (c0 + v): ACOUSTIC_MARGIN x the
+        default dt_factor in 2D (that factor was measured where the viscous limit binds)."""
+        return self.dt_factor * ACOUSTIC_MARGIN if dim < 3 else self.dt_factor_3d
 
     def default_h_over_dx(self, dim: int) -> float:
         if dim < 3:
@@ -122,16 +134,14 @@ def shape(code, q):
             return 0.25 * t * t * t
         return 0.0
     if code == 3:
-        if q >= 3.0:
-            return 0.0
-        t3 = 3.0 - q
+        # max(., 0) instead of branches on q: a disordered neighbour list made the branch
+        # mispredictions as costly as the arithmetic (adding 15 * 0.0 changes no bit)
+        t3 = max(3.0 - q, 0.0)
+        t2 = max(2.0 - q, 0.0)
+        t1 = max(1.0 - q, 0.0)
         value = t3 * t3 * t3 * t3 * t3
-        if q < 2.0:
-            t2 = 2.0 - q
-            value -= 6.0 * t2 * t2 * t2 * t2 * t2
-            if q < 1.0:
-                t1 = 1.0 - q
-                value += 15.0 * t1 * t1 * t1 * t1 * t1
+        value -= 6.0 * t2 * t2 * t2 * t2 * t2
+        value += 15.0 * t1 * t1 * t1 * t1 * t1
         return value
     if q >= 2.0:
         return 0.0
@@ -155,16 +165,12 @@ def shape_derivative(code, q):
             return -0.75 * t * t
         return 0.0
     if code == 3:
-        if q >= 3.0:
-            return 0.0
-        t3 = 3.0 - q
+        t3 = max(3.0 - q, 0.0)
+        t2 = max(2.0 - q, 0.0)
+        t1 = max(1.0 - q, 0.0)
         value = -5.0 * t3 * t3 * t3 * t3
-        if q < 2.0:
-            t2 = 2.0 - q
-            value += 30.0 * t2 * t2 * t2 * t2
-            if q < 1.0:
-                t1 = 1.0 - q
-                value -= 75.0 * t1 * t1 * t1 * t1
+        value += 30.0 * t2 * t2 * t2 * t2
+        value -= 75.0 * t1 * t1 * t1 * t1
         return value
     if q >= 2.0:
         return 0.0

@@ -162,7 +162,7 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        exclusive_minimum=True),
     _P("dt_factor", None, "-", float, "time step / stable estimate "
        "min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu / max(1, wall layers / 3)) (null = "
-       "the kernel's default, see sph.kernels)", 0.0, 100.0, exclusive_minimum=True, nullable=True),
+       "the kernel's default, and twice it on the sound-speed term in 2D, see sph.kernels)", 0.0, 100.0, exclusive_minimum=True, nullable=True),
     _P("particle_mass", "consistent", "-", str, "fluid particle masses: consistent = scaled "
        "until the initial summation density is rho0 at every particle (no start-up pressure "
        "on rings, near curved walls or in disorder); lattice = rho0 x the particle's volume "

@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .equations import kernel_norm, minimum_image, separation, third, wrap
+from .equations import PAIR_MATH, inverse_or_zero, kernel_norm, minimum_image, separation, third, wrap
 from .kernels import shape, shape_derivative
 
 TENSILE_R, TENSILE_N = 0.2, 4  # Sun et al. 2017 anti-clustering term (Monaghan 2000)
@@ -37,7 +37,7 @@ def _wall_depth(rx, ry, rz, w, wall_normal, wall_distance, periods):
     return -(nx * rx + ny * ry + nz * rz) - wall_distance[w], nx, ny, nz
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, fastmath=PAIR_MATH)
 def shift_displacement(pos, vel, rho, mass, n_fluid, offsets, neighbours, wall_normal,
                        wall_distance, kcode, h, sigma, support, periods, coefficient,
                        tensile, w_dx, cap, fluid_volume, gradients, dr, du, drho):
@@ -63,9 +63,7 @@ def shift_displacement(pos, vel, rho, mass, n_fluid, offsets, neighbours, wall_n
             b = neighbours[k]
             rx, ry, rz, r = separation(pos, a, b, periods)
             q = r * inv_h
-            if q >= support or r == 0.0:
-                continue
-            base = norm * shape_derivative(kcode, q) / r
+            base = norm * shape_derivative(kcode, q) * inverse_or_zero(r)
             vb = mass[b] / rho[b]
             f = (fluid_volume if fluid_volume > 0.0 else vb) * base
             if tensile:
@@ -158,8 +156,8 @@ def density_diffusion(pos, rho, mass, n_fluid, offsets, neighbours, kcode, h, si
                 continue
             r = separation(pos, a, b, periods)[3]
             q = r * inv_h
-            if q < support and r > 0.0:
-                total += mass[b] / rho[b] * (rho[a] - rho[b]) * norm * shape_derivative(kcode, q) / r
+            total += (mass[b] / rho[b] * (rho[a] - rho[b]) * norm * shape_derivative(kcode, q)
+                      * inverse_or_zero(r))
         drho[a] += scale * total
 
 
@@ -219,8 +217,7 @@ def _concentration(pos, n_fluid, offsets, neighbours, kcode, h, sigma, support, 
         total = shape(kcode, 0.0)
         for k in range(offsets[a], offsets[a + 1]):
             q = separation(pos, a, neighbours[k], periods)[3] / h
-            if q < support:
-                total += shape(kcode, q)
+            total += shape(kcode, q)
         out[a] = volume * norm * total
 
 

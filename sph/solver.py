@@ -29,9 +29,13 @@ def plan(params: dict) -> dict:
     force = max(abs(f) for f in g["body_force"])
     v_ref = g["reference_speed"]
     c0 = p["sound_speed_factor"] * v_ref
-    dt_factor = p["dt_factor"] if p["dt_factor"] is not None else kernel.default_dt_factor(g["dim"])
+    if p["dt_factor"] is None:
+        dt_factor = kernel.default_dt_factor(g["dim"])
+        acoustic_dt_factor = kernel.default_acoustic_dt_factor(g["dim"])
+    else:
+        dt_factor = acoustic_dt_factor = p["dt_factor"]
     dt_max = stable_time_step(g["h"], c0, v_ref, force, p["viscosity"], dt_factor,
-                              g["wall_layers"])
+                              g["wall_layers"], acoustic_dt_factor)
     budget.check_steps(params or {}, p, dt_max)  # refuses before the counts below overflow
     steps_per_output = max(1, math.ceil(p["output_interval"] / dt_max * (1 - 1e-12)))
     outputs = int(math.floor(p["t_end"] / p["output_interval"] * (1 + 1e-12)))
@@ -41,7 +45,7 @@ def plan(params: dict) -> dict:
     if density_method == "auto":
         density_method = g.get("auto", {}).get("density_method", "summation")
     info = dict(**remedies(p, g, density_method), density_method=density_method, params=p,
-                **g, c0=c0, dt_factor=dt_factor,
+                **g, c0=c0, dt_factor=dt_factor, acoustic_dt_factor=acoustic_dt_factor,
                 dt=p["output_interval"] / steps_per_output, steps_per_output=steps_per_output,
                 output_times=outputs, steps=outputs * steps_per_output,
                 reynolds=reynolds, kernel_source=kernel.source,
@@ -160,8 +164,9 @@ def start(system: System, scene_density: bool = False, consistent_mass: bool = F
     system.initial_density_deviation = float(
         np.abs(system.rho[: system.n_fluid] / system.rho0 - 1).max())
     system.summation = summation
-    if scene_density and not summation:
-        system.rho[:] = initial
+    if not summation:  # the continuity density's first rate, D_0, comes with these forces
+        if scene_density:
+            system.rho[:] = initial
         system.compute_forces()
 
 
@@ -204,7 +209,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
             snapshots.append(_snapshot(system, t))
     derived = {key: info[key] for key in (
         "dx", "h", "support_radius", "particles_along", "segment_length", "fluid_particles",
-        "wall_particles", "dt", "c0", "reynolds", "dim")}
+        "wall_particles", "dt", "c0", "reynolds", "dim", "acoustic_dt_factor")}
     derived.update(
         steps=step, mean_neighbours=interactions / system.n_fluid,
         pair_interactions_per_step=interactions, reference_speed=scene.reference_speed,

@@ -10,9 +10,11 @@ ideal lattice (particle_mass=lattice) the random layout exceeds the density
 tolerance at the first step, and jitter 0.3 too, unless relaxed; consistent masses start
 both at rest density. With the defaults (relaxation and shifting on for disordered
 layouts) both run and stay accurate (20 across: random 0.39 %, jitter 0.2 0.50 %;
-40 across: 0.25 % and 0.31 %). A tiny sound speed (c0 = 0.1 v0) does *not* blow up at this Reynolds
-number (0.0125: pressure barely matters) but is an order of magnitude less
-accurate. Quintic needs 12 particles across for < 1 % (1.4 % at 10)."""
+40 across: 0.25 % and 0.31 %). A tiny sound speed (c0 = 0.1 v0) neither blows up nor
+loses accuracy: the channel's flow is uniform along x and divergence-free, so nothing
+compresses it (it was 14.5 % off while the wall pressure took Adami's head term along
+the body force, see sph.equations.extrapolate_walls). Quintic needs 12 particles across
+for < 1 % (1.4 % at 10)."""
 from __future__ import annotations
 
 import math
@@ -107,11 +109,14 @@ def test_small_jitter_stays_stable():
     assert ds.attrs["status"] == "completed" and final_error(ds) < 0.05
 
 
-def test_tiny_sound_speed_completes_but_loses_accuracy():
+def test_tiny_sound_speed_is_harmless_in_the_channel():
+    """c0 = 0.1 v0 (Mach 10) against the default c0 = 10 v0, 16 across: the same error
+    (0.0112 % both) since the flow never compresses; with the head term along the body
+    force the wall pressure was a sawtooth that so soft a fluid could not resist (14.5 %)."""
     reference = final_error(run(particles_across=16))
     tiny = run(particles_across=16, sound_speed_factor=0.1)
     assert tiny.attrs["status"] == "completed"
-    assert final_error(tiny) > 0.05 and final_error(tiny) > 10 * reference
+    assert final_error(tiny) < 1.1 * reference
 
 
 @pytest.mark.parametrize("kernel,h_over_dx", [("quintic", 2.5), ("cubic", 2.5)])

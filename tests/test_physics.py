@@ -127,3 +127,48 @@ def test_time_integration_is_second_order():
     first = np.abs(profiles[0] - profiles[1]).max()
     second = np.abs(profiles[1] - profiles[2]).max()
     assert first / second >= 3.4, (first, second)
+
+
+def wall_pressure(body_force):
+    """Positions and pressures of the wall particles that fluid reaches, for a channel at
+    rest under ``body_force`` (fx, fy), after one force pass with a uniform fluid
+    pressure of 100 Pa."""
+    from sph import solver
+
+    info = solver.plan(dict(particles_across=12, length_ratio=1, t_end=0.01,
+                            output_interval=0.01, body_force=1.0))
+    system, _ = solver.build_system(info)
+    n = system.n_fluid
+    # the fluid rows 0.3 dx along x off the wall particles' columns, as when they slide
+    system.pos[:n, 0] = (system.pos[:n, 0] + 0.3 * info["dx"]) % system.periods[0]
+    solver.start(system)
+    system.force = body_force
+    system.summation = False
+    system.rho[:n] = sph.equations.density_from_pressure(100.0, system.rho0, system.c0,
+                                                         system.gamma, system.tait)
+    system.compute_forces()
+    # wall particles with fluid within the kernel support (deeper ones are never used)
+    depth = np.abs(system.pos[n:, 1]) - 0.5e-3
+    reached = depth + 0.5 * info["dx"] < info["support_radius"]
+    return system.pos[n:][reached], system.p[n:][reached]
+
+
+def test_wall_pressure_has_a_head_along_the_normal_only():
+    """Adami et al. 2012's wall pressure p_w = <p_f> + rho g . <r_wf>: a force along the
+    walls (the channel's driving) is carried by wall shear and must add no pressure; its
+    head made a sawtooth along x that pushed the rows sliding past the walls (14.5 % error
+    at c0 = 0.1 v0). A force along the normal adds the hydrostatic head, rho g_y times the
+    wall particle's depth below the fluid's weighted mean position."""
+    _, along = wall_pressure((5.0, 0.0))
+    assert len(along) > 0 and np.allclose(along, 100.0, rtol=1e-12)
+    position, normal = wall_pressure((0.0, -5.0))
+    depth = np.abs(position[:, 1]) - 0.5e-3  # behind the wall surface
+    top = position[:, 1] > 0
+    # below the bottom wall the head adds (gravity towards -y), above the top one it subtracts
+    assert np.all(normal[~top] > 100.0) and np.all(normal[top] < 100.0)
+    head = np.abs(normal - 100.0)
+    layers = np.unique(np.round(depth / depth.min()))  # 1, 3, 5 half spacings deep
+    by_layer = [head[np.round(depth / depth.min()) == k] for k in layers]
+    assert len(layers) >= 2 and all(np.ptp(x) < 1e-9 for x in by_layer)  # uniform along x
+    assert np.all(np.diff([x[0] for x in by_layer]) > 0)  # deeper, larger head
+    assert head.max() < 1000.0 * 5.0 * 2e-3 * 1.01  # at most rho g (support + depth)

@@ -236,27 +236,25 @@ def test_smoothing_coefficient_is_the_lattice_laplacians_leading_error():
 
 
 def antuono_rates(system, rho_field):
-    """(Molteni, Antuono) density-diffusion rates at rest for the fluid density field."""
+    """(Molteni, Antuono) density-diffusion rates at rest for the fluid density field, from
+    the force pass that computes the continuity density's rate."""
     n = system.n_fluid
-    system.rho[:n] = rho_field
     system.vel[:] = 0.0
-    nl = system.nlist
+    system.vforce[:] = 0.0
+    system.summation = False
+    system.delta = 0.1
     out = []
     for antuono in (False, True):
-        grad, grad_next, drho = (np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(system.n_total))
+        system.antuono = antuono
         for _ in range(2 if antuono else 1):  # the first pass fills the gradient
-            from sph import equations
-            equations.continuity_rate(system.pos, system.vel, system.rho, n, nl.offsets,
-                                      nl.neighbours, system.mass, system.wall_velocity,
-                                      *system._common(), 0.1, system.c0,
-                                      grad if antuono else None, grad_next, drho)
-            grad, grad_next = grad_next, grad
-        out.append(drho[:n].copy())
+            system.rho[:n] = rho_field
+            system.compute_forces()
+        out.append(system.drho[:n].copy())
     return out
 
 
 def test_antuono_diffusion_leaves_a_smooth_density_field_nearly_alone_and_conserves():
-    system, _, _ = system_of(dict(BOX, particles_across=32))
+    system, _, _ = system_of(dict(BOX, particles_across=32, density_diffusion_form="antuono"))
     n = system.n_fluid
     x = system.pos[:n, 0] / system.periods[0]
     molteni, antuono = antuono_rates(system, 1000.0 * (1 + 1e-3 * np.sin(2 * np.pi * x)))
@@ -288,10 +286,13 @@ def test_smoothing_correction_vanishes_for_a_uniform_previous_viscous_field():
 
 
 def test_smoothing_correction_reduces_the_taylor_green_decay_error():
-    """Re 100, 24 across, t v0/L = 0.4: the decay error with and without the correction."""
+    """Re 100, 24 across, t v0/L = 0.4: the decay error with and without the correction.
+    dt_factor 1.5 (half the default sound-speed step): the correction acts on the spatial
+    error, and at the default step the time error would mask it (decay 0.76 % against
+    0.46 % at dt_factor 1.5, with the correction)."""
     def decay(mode):
         ds = sph.run(dict(BOX, particles_across=24, t_end=40.0, output_interval=20.0,
-                          smoothing_correction=mode))
+                          smoothing_correction=mode, dt_factor=1.5))
         assert ds.attrs["status"] == "completed"
         return float(ds["error_decay"].values[-1]), float(ds["error_l2"].values[-1])
     (d_on, l2_on), (d_off, l2_off) = decay("auto"), decay("none")

@@ -357,15 +357,16 @@ properties:
                 uniqueItems: true
                 items:
                   description: time step / stable estimate min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu
-                    / max(1, wall layers / 3)) (null = the kernel's default, see sph.kernels) [-]
+                    / max(1, wall layers / 3)) (null = the kernel's default, and twice it on the sound-speed
+                    term in 2D, see sph.kernels) [-]
                   type:
                   - number
                   - 'null'
                   exclusiveMinimum: 0.0
                   maximum: 100.0
                 description: 'values to sweep: time step / stable estimate min(0.25 h/(c0+v), 0.25 sqrt(h/F),
-                  0.125 h^2/nu / max(1, wall layers / 3)) (null = the kernel''s default, see sph.kernels)
-                  [-]'
+                  0.125 h^2/nu / max(1, wall layers / 3)) (null = the kernel''s default, and twice it
+                  on the sound-speed term in 2D, see sph.kernels) [-]'
               particle_mass:
                 type: array
                 minItems: 1
@@ -799,7 +800,8 @@ properties:
                 maximum: 10000.0
               dt_factor:
                 description: time step / stable estimate min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu
-                  / max(1, wall layers / 3)) (null = the kernel's default, see sph.kernels) [-]
+                  / max(1, wall layers / 3)) (null = the kernel's default, and twice it on the sound-speed
+                  term in 2D, see sph.kernels) [-]
                 type:
                 - number
                 - 'null'
