@@ -64,6 +64,17 @@ def inverse_or_zero(r):
     return 1.0 / r if r > 0.0 else 0.0
 
 
+TENSILE_R, TENSILE_N = 0.2, 4  # Sun et al. 2017's anti-clustering term (Monaghan 2000)
+
+
+@njit(cache=True, inline="always")
+def anti_clustering(kcode, q, norm_w, w_dx):
+    """1 + R (W(q) / W(dx))^n, the weight of the shifting's concentration gradient
+    (sph.regularisation); norm_w = sigma / h^dim."""
+    ratio = norm_w * shape(kcode, q) / w_dx
+    return 1.0 + TENSILE_R * ratio**TENSILE_N
+
+
 @njit(cache=True, inline="always")
 def third(array, i, periods):
     """array[i, 2] in 3D, 0 in 2D."""

@@ -96,6 +96,9 @@ class System:
         self.periods = tuple(float(x) for x in self.periods)
         self.force = tuple(float(x) for x in self.force)
         self.shift = np.zeros((self.n_fluid, dim))
+        # concentration gradient, grad u and grad rho of the shift (row per particle)
+        self.shift_sums = np.zeros((self.n_fluid, 2 * dim + dim * dim))
+        self.w_dx = regularisation.kernel_at_spacing(self, self.dx) if self.dx > 0 else 1.0
         self.shift_du = np.zeros((self.n_fluid, dim))
         self.shift_drho = np.zeros(self.n_fluid)
         self.viscous = np.zeros((self.n_fluid if self.smoothing_c > 0.0 else 1, dim))
@@ -175,7 +178,7 @@ class System:
         if moved >= 0.5 * self.skin:
             self.update_neighbours()
         self.steps_taken += 1
-        if self.shift_coefficient > 0.0 and self.steps_taken % self.shift_interval == 0:
+        if self.shifts_at(self.steps_taken):
             self.shift_particles(dt * self.shift_interval)
         if not self.summation:
             # continuity density: the forces see the predicted rho_n + dt D_n (as they see
@@ -195,17 +198,23 @@ class System:
                                         self.p, self.inv_rho, self.p_over_rho2)
         equations.kick(self.vel, self.acc, n, 0.5 * dt)
 
+    def shifts_at(self, step: int) -> bool:
+        return self.shift_coefficient > 0.0 and step % self.shift_interval == 0
+
     def shift_particles(self, dt):
         """delta-plus shifting with D = A h U dt and the Taylor correction of the velocity
-        (and of a continuity density); see sph.regularisation. With the smoothing
-        correction on (its nu L_h u at hand) the velocity's correction is second order."""
+        (and of a continuity density), see sph.regularisation; before the force pass, so
+        that it sees the shifted state (sums taken from the previous force pass instead,
+        one step old, raised the vortex's errors by 30-70 %). With the smoothing correction
+        on (its nu L_h u at hand) the velocity's correction is second order."""
         n, nl = self.n_fluid, self.nlist
         coefficient = self.shift_coefficient * self.h * self.shift_speed * dt
-        w_dx = regularisation.kernel_at_spacing(self, self.dx)
-        regularisation.shift_displacement(
-            self.pos, self.vforce, self.rho, self.mass, n, nl.offsets, nl.neighbours,
-            self.wall_normal, self.wall_distance, *self._common(), coefficient, True, w_dx,
-            0.05 * self.dx, 0.0, True, self.shift, self.shift_du, self.shift_drho)
+        regularisation.shift_sums(self.pos, self.vforce, self.rho, self.mass, n, nl.offsets,
+                                  nl.neighbours, *self._common(), self.w_dx, self.shift_sums)
+        regularisation.shift_from_sums(self.pos, self.shift_sums, n, nl.offsets, nl.neighbours,
+                                       self.wall_normal, self.wall_distance, self.periods,
+                                       coefficient, 0.05 * self.dx, self.shift, self.shift_du,
+                                       self.shift_drho)
         if self.smoothing_c > 0.0:
             # second-order Taylor term 1/2 dr dr : grad grad u, isotropic part
             # |dr|^2 / (2 dim) lap u, with lap u = (nu L_h u) / nu of the last force pass:

@@ -24,10 +24,9 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .equations import PAIR_MATH, inverse_or_zero, kernel_norm, minimum_image, separation, third, wrap
+from .equations import (PAIR_MATH, anti_clustering, inverse_or_zero, kernel_norm,
+                        minimum_image, separation, third, wrap)
 from .kernels import shape, shape_derivative
-
-TENSILE_R, TENSILE_N = 0.2, 4  # Sun et al. 2017 anti-clustering term (Monaghan 2000)
 
 
 @njit(cache=True, inline="always")
@@ -38,89 +37,135 @@ def _wall_depth(rx, ry, rz, w, wall_normal, wall_distance, periods):
 
 
 @njit(parallel=True, cache=True, fastmath=PAIR_MATH)
-def shift_displacement(pos, vel, rho, mass, n_fluid, offsets, neighbours, wall_normal,
-                       wall_distance, kcode, h, sigma, support, periods, coefficient,
-                       tensile, w_dx, cap, fluid_volume, gradients, dr, du, drho):
+def shift_displacement(pos, rho, mass, n_fluid, offsets, neighbours, wall_normal,
+                       wall_distance, kcode, h, sigma, support, periods, coefficient, w_dx,
+                       cap, fluid_volume, dr):
     """dr_a = -coefficient * sum_b V_b (1 + R (W/W_dx)^n) grad_a W_ab, capped at ``cap`` and
-    kept on the fluid side of every wall neighbour (see the module docstring). With
-    ``gradients`` also du_a = dr_a . grad u_a and drho_a = dr_a . grad rho_a, the gradients
-    sum_b V_b (f_b - f_a) grad_a W_ab (walls: their extrapolated velocity and density).
-    V_b = m_b / rho_b, or ``fluid_volume`` > 0 for every particle (the relaxation).
-    The wall guarantee needs ``cap`` <= half the Verlet skin: a particle without wall
-    neighbours is then farther from every wall than it can move."""
+    kept on the fluid side of every wall neighbour (see the module docstring), with
+    V_b = m_b / rho_b, or ``fluid_volume`` > 0 for every particle (the relaxation; the run
+    takes the same sum from shift_sums, with the gradients of its Taylor step). The wall guarantee needs ``cap`` <= half the Verlet skin: a particle
+    without wall neighbours is then farther from every wall than it can move."""
     norm_w = kernel_norm(sigma, h, periods)
     norm = norm_w / h
-    dim = len(periods)
     inv_h = 1.0 / h
     for a in prange(n_fluid):
-        # one pass: the concentration gradient and, with ``gradients``, grad u and grad rho
         gx = 0.0
         gy = 0.0
         gz = 0.0
-        g00 = g01 = g02 = g10 = g11 = g12 = g20 = g21 = g22 = 0.0
-        r0 = r1 = r2 = 0.0
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
             rx, ry, rz, r = separation(pos, a, b, periods)
             q = r * inv_h
-            base = norm * shape_derivative(kcode, q) * inverse_or_zero(r)
-            vb = mass[b] / rho[b]
-            f = (fluid_volume if fluid_volume > 0.0 else vb) * base
-            if tensile:
-                ratio = norm_w * shape(kcode, q) / w_dx
-                f *= 1.0 + TENSILE_R * ratio ** TENSILE_N
+            volume = fluid_volume if fluid_volume > 0.0 else mass[b] / rho[b]
+            f = (volume * norm * shape_derivative(kcode, q) * inverse_or_zero(r)
+                 * anti_clustering(kcode, q, norm_w, w_dx))
             gx += f * rx
             gy += f * ry
             gz += f * rz
-            if gradients:
-                fb = vb * base
-                wx, wy, wz = fb * rx, fb * ry, fb * rz
-                du0 = vel[b, 0] - vel[a, 0]
-                du1 = vel[b, 1] - vel[a, 1]
-                du2 = third(vel, b, periods) - third(vel, a, periods)
-                g00 += du0 * wx
-                g01 += du0 * wy
-                g02 += du0 * wz
-                g10 += du1 * wx
-                g11 += du1 * wy
-                g12 += du1 * wz
-                g20 += du2 * wx
-                g21 += du2 * wy
-                g22 += du2 * wz
-                d = rho[b] - rho[a]
-                r0 += d * wx
-                r1 += d * wy
-                r2 += d * wz
-        sx, sy, sz = -coefficient * gx, -coefficient * gy, -coefficient * gz
-        length = math.sqrt(sx * sx + sy * sy + sz * sz)
-        if length > cap:
-            s = cap / length
-            sx, sy, sz = sx * s, sy * s, sz * s
-        # walls: at most half the distance to each wall neighbour's surface towards it
+        _limited_shift(a, -coefficient * gx, -coefficient * gy, -coefficient * gz, cap, pos,
+                       n_fluid, offsets, neighbours, wall_normal, wall_distance, periods, dr)
+
+
+@njit(parallel=True, cache=True, fastmath=PAIR_MATH)
+def shift_sums(pos, vel, rho, mass, n_fluid, offsets, neighbours, kcode, h, sigma, support,
+               periods, w_dx, sums):
+    """Row a of ``sums``: the concentration gradient sum_b V_b (1 + R (W/W_dx)^n)
+    grad_a W_ab, then grad u = sum_b V_b (u_b - u_a) grad_a W_ab row by row, then
+    grad rho likewise (V_b = m_b / rho_b; walls count, with their extrapolated velocity
+    and density), what shift_from_sums turns into the run's shift."""
+    norm_w = kernel_norm(sigma, h, periods)
+    norm = norm_w / h
+    inv_h = 1.0 / h
+    three = len(periods) == 3
+    for a in prange(n_fluid):
+        c0 = c1 = c2 = 0.0
+        u00 = u01 = u02 = u10 = u11 = u12 = u20 = u21 = u22 = 0.0
+        d0 = d1 = d2 = 0.0
+        ua, va, wa, rho_a = vel[a, 0], vel[a, 1], third(vel, a, periods), rho[a]
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
-            if b < n_fluid:
-                continue
             rx, ry, rz, r = separation(pos, a, b, periods)
-            depth, nx, ny, nz = _wall_depth(rx, ry, rz, b - n_fluid, wall_normal,
-                                            wall_distance, periods)
-            towards = sx * nx + sy * ny + sz * nz
-            limit = 0.5 * max(depth, 0.0)
-            if towards > limit:
-                excess = towards - limit
-                sx -= excess * nx
-                sy -= excess * ny
-                sz -= excess * nz
-        dr[a, 0] = sx
-        dr[a, 1] = sy
-        if dim == 3:
-            dr[a, 2] = sz
-        if gradients:  # the Taylor step along dr_a
-            du[a, 0] = g00 * sx + g01 * sy + g02 * sz
-            du[a, 1] = g10 * sx + g11 * sy + g12 * sz
-            if dim == 3:
-                du[a, 2] = g20 * sx + g21 * sy + g22 * sz
-            drho[a] = r0 * sx + r1 * sy + r2 * sz
+            q = r * inv_h
+            vw = mass[b] / rho[b] * norm * shape_derivative(kcode, q) * inverse_or_zero(r)
+            cw = vw * anti_clustering(kcode, q, norm_w, w_dx)
+            e0 = (vel[b, 0] - ua) * vw
+            e1 = (vel[b, 1] - va) * vw
+            e = (rho[b] - rho_a) * vw
+            c0 += cw * rx
+            c1 += cw * ry
+            u00 += e0 * rx
+            u01 += e0 * ry
+            u10 += e1 * rx
+            u11 += e1 * ry
+            d0 += e * rx
+            d1 += e * ry
+            if three:  # numba compiles the 2D loop without these
+                e2 = (vel[b, 2] - wa) * vw
+                c2 += cw * rz
+                u02 += e0 * rz
+                u12 += e1 * rz
+                u20 += e2 * rx
+                u21 += e2 * ry
+                u22 += e2 * rz
+                d2 += e * rz
+        if three:
+            row = (c0, c1, c2, u00, u01, u02, u10, u11, u12, u20, u21, u22, d0, d1, d2)
+        else:
+            row = (c0, c1, u00, u01, u10, u11, d0, d1)
+        for k in range(len(row)):
+            sums[a, k] = row[k]
+
+
+@njit(parallel=True, cache=True)
+def shift_from_sums(pos, sums, n_fluid, offsets, neighbours, wall_normal, wall_distance,
+                    periods, coefficient, cap, dr, du, drho):
+    """The run's shift from ``sums`` (shift_sums): dr_a = -coefficient * (concentration
+    gradient), capped and kept off the walls as in shift_displacement, and the Taylor step
+    along it: du_a = (grad u)_a . dr_a, drho_a = (grad rho)_a . dr_a."""
+    dim = len(periods)
+    for a in prange(n_fluid):
+        gz = sums[a, 2] if dim == 3 else 0.0
+        _limited_shift(a, -coefficient * sums[a, 0], -coefficient * sums[a, 1],
+                       -coefficient * gz, cap, pos, n_fluid, offsets, neighbours, wall_normal,
+                       wall_distance, periods, dr)
+        for c in range(dim):
+            total = 0.0
+            for e in range(dim):
+                total += sums[a, dim + c * dim + e] * dr[a, e]
+            du[a, c] = total
+        total = 0.0
+        for e in range(dim):
+            total += sums[a, dim + dim * dim + e] * dr[a, e]
+        drho[a] = total
+
+
+@njit(cache=True, inline="always")
+def _limited_shift(a, sx, sy, sz, cap, pos, n_fluid, offsets, neighbours, wall_normal,
+                   wall_distance, periods, dr):
+    """dr_a = (sx, sy, sz) capped at ``cap``, then at most half the distance to each wall
+    neighbour's surface towards it."""
+    length = math.sqrt(sx * sx + sy * sy + sz * sz)
+    if length > cap:
+        s = cap / length
+        sx, sy, sz = sx * s, sy * s, sz * s
+    for k in range(offsets[a], offsets[a + 1]):
+        b = neighbours[k]
+        if b < n_fluid:
+            continue
+        rx, ry, rz, r = separation(pos, a, b, periods)
+        depth, nx, ny, nz = _wall_depth(rx, ry, rz, b - n_fluid, wall_normal, wall_distance,
+                                        periods)
+        towards = sx * nx + sy * ny + sz * nz
+        limit = 0.5 * max(depth, 0.0)
+        if towards > limit:
+            excess = towards - limit
+            sx -= excess * nx
+            sy -= excess * ny
+            sz -= excess * nz
+    dr[a, 0] = sx
+    dr[a, 1] = sy
+    if len(periods) == 3:
+        dr[a, 2] = sz
 
 
 @njit(cache=True)
@@ -176,18 +221,15 @@ def relax(system, dx: float, iterations: int, tolerance: float) -> tuple[int, fl
     n = system.n_fluid
     volume = dx**system.dim
     dr = np.zeros((n, system.dim))
-    dummy_v = np.zeros((1, system.dim))
-    dummy_r = np.zeros(1)
     w_dx = kernel_at_spacing(system, dx)
     lattice = _lattice_sum(system, dx)
     first = residual = _concentration_residual(system, volume, lattice)
     used = 0
     for used in range(1, iterations + 1):
         nl = system.nlist
-        shift_displacement(system.pos, system.vel, system.rho, system.mass, n, nl.offsets,
-                           nl.neighbours, system.wall_normal, system.wall_distance,
-                           *system._common(), 0.25 * system.h**2, True, w_dx, 0.1 * dx,
-                           volume, False, dr, dummy_v, dummy_r)
+        shift_displacement(system.pos, system.rho, system.mass, n, nl.offsets, nl.neighbours,
+                           system.wall_normal, system.wall_distance, *system._common(),
+                           0.25 * system.h**2, w_dx, 0.1 * dx, volume, dr)
         moved = apply_shift(system.pos, dr, n, system.periods, nl.reference)
         if moved >= 0.5 * system.skin:
             system.update_neighbours()

@@ -23,14 +23,24 @@ def system_of(params, relax=False):
 
 
 def displacement(system, coefficient, gradients=False, cap=None):
+    """(dr, du, drho) of one shift: with ``gradients`` as the run computes it (shift_sums,
+    then shift_from_sums), otherwise as the relaxation does (dr only)."""
     n = system.n_fluid
     dr, du, drho = np.zeros((n, system.dim)), np.zeros((n, system.dim)), np.zeros(n)
     nl = system.nlist
-    regularisation.shift_displacement(
-        system.pos, system.vforce, system.rho, system.mass, n, nl.offsets, nl.neighbours,
-        system.wall_normal, system.wall_distance, *system._common(), coefficient, True,
-        regularisation.kernel_at_spacing(system, system.dx),
-        cap if cap is not None else 0.05 * system.dx, 0.0, gradients, dr, du, drho)
+    cap = cap if cap is not None else 0.05 * system.dx
+    if gradients:
+        regularisation.shift_sums(system.pos, system.vforce, system.rho, system.mass, n,
+                                  nl.offsets, nl.neighbours, *system._common(), system.w_dx,
+                                  system.shift_sums)
+        regularisation.shift_from_sums(system.pos, system.shift_sums, n, nl.offsets,
+                                       nl.neighbours, system.wall_normal, system.wall_distance,
+                                       system.periods, coefficient, cap, dr, du, drho)
+    else:
+        regularisation.shift_displacement(
+            system.pos, system.rho, system.mass, n, nl.offsets, nl.neighbours,
+            system.wall_normal, system.wall_distance, *system._common(), coefficient,
+            regularisation.kernel_at_spacing(system, system.dx), cap, 0.0, dr)
     return dr, du, drho
 
 
@@ -42,6 +52,8 @@ def test_shifting_vanishes_on_a_lattice_at_rest(params):
     dr, du, _ = displacement(system, system.h**2, gradients=True)
     assert np.abs(dr).max() < 1e-12 * system.dx
     assert np.abs(du).max() == 0.0
+    dr, _, _ = displacement(system, system.h**2)  # the relaxation's
+    assert np.abs(dr).max() < 1e-12 * system.dx
 
 
 def test_shifting_taylor_correction_is_exact_for_a_uniform_velocity():
