@@ -279,6 +279,8 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
             rx, ry, rz, r = separation(pos, a, b, periods)
             r2 = r * r
             q = r * inv_h
+            if b >= n_fluid and q >= support:
+                continue  # the wall term's geometry is costly: skip it where W' = 0
             dwdr = norm * shape_derivative(kcode, q)
             smoothed = r * dwdr / (r2 + eta2)  # r_ab . grad W / (r^2 + eta^2)
             mb = mass[b]

@@ -16,6 +16,13 @@ from numba import njit
 
 _E9 = math.exp(-9.0)
 
+# The quintic spline evaluated without branches on q (code 5, same values to the bit):
+# where particles are disordered the branches of code 3 mispredict so often that the
+# vortex ran 1.4x slower (8.3 s against 6.0 s at 50 across); on a lattice, where they are
+# predictable, the three terms everywhere cost the channel 20 % (2.74 against 2.17 ms
+# a step). Kernel.loop_code picks one.
+QUINTIC_BRANCH_FREE = 5
+
 # Where the sound speed limits the step (Taylor-Green at Re 100, 50 across, t v0/L = 2,
 # every kernel at its h there), twice the default dt_factor is stable with errors within
 # 15 % of the default's (quintic 0.177 / 0.143 / 0.250 % l2 / l1 / decay against 0.140 /
@@ -56,6 +63,11 @@ class Kernel:
     # 0.05, 0.06 % at 10, 20, 40 across) and converges at 1.1 dx (0.06, 0.009 %). Measured
     # with the assembled viscous operator and confirmed by runs (README). None = 3 dx / support.
     h_over_dx_3d: float | None = None
+
+    def loop_code(self, disordered: bool) -> int:
+        """The code the particle loops use: the branch-free variant, if any, for disordered
+        particles (see QUINTIC_BRANCH_FREE)."""
+        return QUINTIC_BRANCH_FREE if disordered and self.code == 3 else self.code
 
     def default_dt_factor(self, dim: int) -> float:
         return self.dt_factor if dim < 3 else self.dt_factor_3d
@@ -134,8 +146,19 @@ def shape(code, q):
             return 0.25 * t * t * t
         return 0.0
     if code == 3:
-        # max(., 0) instead of branches on q: a disordered neighbour list made the branch
-        # mispredictions as costly as the arithmetic (adding 15 * 0.0 changes no bit)
+        if q >= 3.0:
+            return 0.0
+        t3 = 3.0 - q
+        value = t3 * t3 * t3 * t3 * t3
+        if q < 2.0:
+            t2 = 2.0 - q
+            value -= 6.0 * t2 * t2 * t2 * t2 * t2
+            if q < 1.0:
+                t1 = 1.0 - q
+                value += 15.0 * t1 * t1 * t1 * t1 * t1
+        return value
+    if code == QUINTIC_BRANCH_FREE:
+        # the same sums as code 3 (adding 15 * 0.0 changes no bit), without branches on q
         t3 = max(3.0 - q, 0.0)
         t2 = max(2.0 - q, 0.0)
         t1 = max(1.0 - q, 0.0)
@@ -165,6 +188,18 @@ def shape_derivative(code, q):
             return -0.75 * t * t
         return 0.0
     if code == 3:
+        if q >= 3.0:
+            return 0.0
+        t3 = 3.0 - q
+        value = -5.0 * t3 * t3 * t3 * t3
+        if q < 2.0:
+            t2 = 2.0 - q
+            value += 30.0 * t2 * t2 * t2 * t2
+            if q < 1.0:
+                t1 = 1.0 - q
+                value -= 75.0 * t1 * t1 * t1 * t1
+        return value
+    if code == QUINTIC_BRANCH_FREE:
         t3 = max(3.0 - q, 0.0)
         t2 = max(2.0 - q, 0.0)
         t1 = max(1.0 - q, 0.0)

@@ -105,7 +105,8 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         wall_velocity=np.ascontiguousarray(scene.wall_velocity, dtype=np.float64),
         wall_curvature=np.ascontiguousarray(scene.wall_curvature, dtype=np.float64),
         wall_axis=np.ascontiguousarray(scene.wall_axis, dtype=np.float64),
-        n_fluid=n_fluid, periods=scene.periods, kcode=kernel.code, h=h,
+        n_fluid=n_fluid, periods=scene.periods, h=h,
+        kcode=kernel.loop_code(disordered=info["shifting_on"]),  # shifting: off the lattice
         sigma=kernel.sigma[dim], support=kernel.support, nu=p["viscosity"],
         eta2=p["eta2"] * h**2, force=scene.body_force, rho0=p["density"], c0=info["c0"],
         gamma=p["gamma"], tait=tait, alpha=p["artificial_viscosity"],
