@@ -16,7 +16,7 @@ import math
 
 from numba import njit, prange
 
-from .kernels import shape, shape_derivative
+from .kernels import QUINTIC_BRANCH_FREE, shape, shape_derivative
 
 # Pair loops may reassociate and use reciprocals; NaN and infinity keep their IEEE
 # meaning so the health check still sees a blow-up. Same binary and inputs give the
@@ -57,11 +57,19 @@ def separation(pos, a, b, periods):
 
 @njit(cache=True, inline="always")
 def inverse_or_zero(r):
-    """1/r, 0 for coincident particles. With it, and kernels that vanish beyond their
-    support (sph.kernels), the pair loops take every candidate of the Verlet list without
-    a branch on the distance: in a disordered list that branch mispredicted so often that
-    skipping the ~25 % of candidates outside the support cost more than computing them."""
+    """1/r, 0 for coincident particles."""
     return 1.0 / r if r > 0.0 else 0.0
+
+
+@njit(cache=True, inline="always")
+def outside(kcode, q, support):
+    """Whether a pair loop skips a candidate: beyond the support, except with the
+    branch-free kernel of disordered particles (sph.kernels.QUINTIC_BRANCH_FREE), whose
+    loops take every candidate (the kernels vanish beyond their support). On lattices the
+    branch is predictable and skipping the candidates outside the support (25-60 % of the
+    Verlet list, most in 3D) saves their work: the pipe ran 1.5x slower without it. In
+    disorder it mispredicts: the vortex ran 4 % faster without it."""
+    return kcode != QUINTIC_BRANCH_FREE and q >= support
 
 
 TENSILE_R, TENSILE_N = 0.2, 4  # Sun et al. 2017's anti-clustering term (Monaghan 2000)
@@ -127,7 +135,8 @@ def summation_density(pos, n_fluid, offsets, neighbours, mass, kcode, h, sigma, 
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
             q = separation(pos, a, b, periods)[3] * inv_h
-            total += mass[b] * shape(kcode, q)
+            if not outside(kcode, q, support):
+                total += mass[b] * shape(kcode, q)
         rho[a] = norm * total
         state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2)
 
@@ -161,6 +170,8 @@ def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, w
             f = neighbours[k]
             rx, ry, rz, r = separation(pos, w, f, periods)
             q = r / h
+            if outside(kcode, q, support):
+                continue
             wf = norm * shape(kcode, q)
             weight += wf
             pressure += p[f] * wf
@@ -279,8 +290,8 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
             rx, ry, rz, r = separation(pos, a, b, periods)
             r2 = r * r
             q = r * inv_h
-            if b >= n_fluid and q >= support:
-                continue  # the wall term's geometry is costly: skip it where W' = 0
+            if outside(kcode, q, support) or (b >= n_fluid and q >= support):
+                continue  # (the wall term's geometry is costly: always skipped where W' = 0)
             dwdr = norm * shape_derivative(kcode, q)
             smoothed = r * dwdr / (r2 + eta2)  # r_ab . grad W / (r^2 + eta^2)
             mb = mass[b]

@@ -74,6 +74,7 @@ class System:
     dx: float = 0.0  # mean particle spacing, m
     antuono: bool = False  # density diffusion with Antuono et al. 2010's gradient term
     smoothing_c: float = 0.0  # c of the viscous smoothing correction L_h - c L_h^2, m^2 (0 = off)
+    disordered: bool = False  # particles off any lattice: neighbour rows in cell order (neighbours.build)
     nlist: neighbours.NeighbourList | None = None
     rebuilds: int = 0
     steps_taken: int = 0
@@ -117,7 +118,7 @@ class System:
     def update_neighbours(self):
         """Build the Verlet list (kick_drift tells when particles moved half the skin)."""
         self.nlist = neighbours.build(self.pos, self.n_fluid, self.support * self.h + self.skin,
-                                      self.periods)
+                                      self.periods, sort=not self.disordered)
         self.rebuilds += 1
 
     def _common(self):

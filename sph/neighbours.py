@@ -17,7 +17,7 @@ from .equations import separation
 @dataclass
 class NeighbourList:
     offsets: np.ndarray  # (n_total + 1,) int64: row a is neighbours[offsets[a]:offsets[a+1]]
-    neighbours: np.ndarray  # int32; a row lists its cells in turn, each cell's particles ascending
+    neighbours: np.ndarray  # int32; rows sorted, or listing their cells in turn (see build)
     radius: float  # search radius = support + skin, m
     reference: np.ndarray  # positions at build time, to decide when to rebuild
 
@@ -26,13 +26,18 @@ class NeighbourList:
         return int(self.offsets[-1])
 
 
-def build(position: np.ndarray, n_fluid: int, radius: float, periods) -> NeighbourList:
+def build(position: np.ndarray, n_fluid: int, radius: float, periods,
+          sort: bool = True) -> NeighbourList:
     """All fluid-fluid and fluid-wall pairs not farther apart than ``radius``.
 
     Axis k is periodic with period ``periods[k]`` when it is positive and bounded
-    otherwise. Wall-wall pairs are never needed. The rows are not sorted (sorting took
-    60 % of the build); their order depends on the positions only, so the pair loops sum
-    in the same order whatever the number of threads.
+    otherwise. Wall-wall pairs are never needed. Rows are sorted by index (``sort``) or
+    in cell order; either order depends on the positions only, so the pair loops sum in
+    the same order whatever the number of threads. Sorted rows make the pair loops
+    faster on lattices (the pipe's ran 1.4x faster: ascending memory access, and a
+    sequence of distances the branch predictor learns); for disordered particles,
+    rebuilt every few steps, cell order is faster (the vortex's loops by 10 %, and the
+    sort is 40 % of a build).
     """
     periods = tuple(float(x) for x in periods)
     cells, shape = _cell_grid(position, radius, periods)
@@ -43,12 +48,13 @@ def build(position: np.ndarray, n_fluid: int, radius: float, periods) -> Neighbo
     # one pass into rows as long as the particles of the cells searched, then compacted
     bound = np.zeros(total + 1, dtype=np.int64)
     _neighbour_rows(position, n_fluid, radius, periods, shape, cells, order, starts,
-                    bound, np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int64), True)
+                    bound, np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int64), True,
+                    False)
     np.cumsum(bound[1:], out=bound[1:])
     candidates = np.empty(bound[-1], dtype=np.int32)
     counts = np.zeros(total, dtype=np.int64)
     _neighbour_rows(position, n_fluid, radius, periods, shape, cells, order, starts,
-                    bound, candidates, counts, False)
+                    bound, candidates, counts, False, sort)
     offsets = np.zeros(total + 1, dtype=np.int64)
     np.cumsum(counts, out=offsets[1:])
     neighbours = _compact(candidates, bound, counts, offsets)
@@ -75,7 +81,7 @@ def _cell_grid(position, radius, periods):
 
 @njit(parallel=True, cache=True)
 def _neighbour_rows(position, n_fluid, radius, periods, shape, cells, order, starts, bound,
-                    rows, counts, bounding):
+                    rows, counts, bounding, sort):
     """Each particle's neighbours from the 3^dim cells around its own (every cell of an
     axis with fewer than three, so none is visited twice), written from rows[bound[a]];
     or (``bounding``) only the number of particles in those cells, into bound[a + 1]."""
@@ -121,6 +127,8 @@ def _neighbour_rows(position, n_fluid, radius, periods, shape, cells, order, sta
             bound[a + 1] = found
         else:
             counts[a] = found
+            if sort:
+                rows[base:base + found].sort()
 
 
 @njit(cache=True, inline="always")

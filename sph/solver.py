@@ -107,6 +107,7 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         wall_axis=np.ascontiguousarray(scene.wall_axis, dtype=np.float64),
         n_fluid=n_fluid, periods=scene.periods, h=h,
         kcode=kernel.loop_code(disordered=info["shifting_on"]),  # shifting: off the lattice
+        disordered=info["shifting_on"],
         sigma=kernel.sigma[dim], support=kernel.support, nu=p["viscosity"],
         eta2=p["eta2"] * h**2, force=scene.body_force, rho0=p["density"], c0=info["c0"],
         gamma=p["gamma"], tait=tait, alpha=p["artificial_viscosity"],
