@@ -66,7 +66,7 @@ def remedies(p: dict, g: dict, density_method: str) -> dict:
         return p[name] == "on" or (p[name] == "auto" and scene_choice.get(name, default))
 
     # Not in the channel at Re 100 on a lattice: there the rows slide past each other
-    # and shifting raised the error from 3.6 % to 10 % (20 across, README)
+    # and shifting at the default coefficient diverges (20 across, README)
     shifting = chosen("shifting", disordered)
     relaxation = chosen("relaxation", disordered)
     continuity = density_method == "continuity"
