@@ -152,7 +152,8 @@ def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, w
     v_w = 2 u_wall - sum_f v_f W_wf / sum_f W_wf. Adami's head uses all of g, which
     assumes hydrostatic balance; a force along the wall is balanced by wall shear, not by
     a pressure gradient, and its head term made a sawtooth wall pressure that pushed the
-    rows sliding past the wall (channel at Re 100: 3.6 % slow at 20 across).
+    rows sliding past the wall (channel at c0 = 0.1 v0: 14.5 % off; now 0.011 %, as at the
+    default c0).
     """
     norm = kernel_norm(sigma, h, periods)
     three = len(periods) == 3

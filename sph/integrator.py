@@ -98,7 +98,8 @@ class System:
         self.force = tuple(float(x) for x in self.force)
         self.shift = np.zeros((self.n_fluid, dim))
         # concentration gradient, grad u and grad rho of the shift (row per particle)
-        self.shift_sums = np.zeros((self.n_fluid, 2 * dim + dim * dim))
+        self.shift_sums = np.zeros((self.n_fluid if self.shift_coefficient > 0.0 else 1,
+                                    2 * dim + dim * dim))
         self.w_dx = regularisation.kernel_at_spacing(self, self.dx) if self.dx > 0 else 1.0
         self.shift_du = np.zeros((self.n_fluid, dim))
         self.shift_drho = np.zeros(self.n_fluid)
@@ -140,8 +141,8 @@ class System:
         if self.n_total > self.n_fluid:
             equations.extrapolate_walls(self.pos, self.vforce, self.rho, self.p, self.n_fluid,
                                         self.n_total, nl.offsets, nl.neighbours,
-                                        self.wall_velocity, self.wall_normal, *self._common(), self.force, *eos,
-                                        self.inv_rho, self.p_over_rho2)
+                                        self.wall_velocity, self.wall_normal, *self._common(),
+                                        self.force, *eos, self.inv_rho, self.p_over_rho2)
             self.calls["extrapolate_walls"] += 1
         equations.accelerations(self.pos, self.vforce, self.inv_rho, self.p_over_rho2,
                                 self.mass, self.n_fluid, nl.offsets, nl.neighbours,

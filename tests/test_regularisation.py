@@ -30,10 +30,10 @@ def displacement(system, coefficient, gradients=False, cap=None):
     nl = system.nlist
     cap = cap if cap is not None else 0.05 * system.dx
     if gradients:
+        sums = np.zeros((n, 2 * system.dim + system.dim**2))
         regularisation.shift_sums(system.pos, system.vforce, system.rho, system.mass, n,
-                                  nl.offsets, nl.neighbours, *system._common(), system.w_dx,
-                                  system.shift_sums)
-        regularisation.shift_from_sums(system.pos, system.shift_sums, n, nl.offsets,
+                                  nl.offsets, nl.neighbours, *system._common(), system.w_dx, sums)
+        regularisation.shift_from_sums(system.pos, sums, n, nl.offsets,
                                        nl.neighbours, system.wall_normal, system.wall_distance,
                                        system.periods, coefficient, cap, dr, du, drho)
     else:
