@@ -12,7 +12,8 @@ Gather loops like sph.equations (every loop writes only its own particle's entry
 * Density diffusion (Molteni & Colagrossi 2009, CPC 180, eq. 9): drho_a/dt +=
   2 delta h c0 sum_b V_b (rho_a - rho_b) (r_ab . grad_a W_ab) / r_ab^2 over fluid
   neighbours (zero flux through the walls); the pair term times V_a is antisymmetric, so
-  sum_a V_a drho_a/dt is unchanged.
+  sum_a V_a drho_a/dt is unchanged. It is computed with the continuity rate in the force
+  pass (sph.equations.accelerations).
 * Relaxation before t = 0 (the packing stage of SPHinXsys, Zhu, Zhang & Hu 2021, CPC 258):
   the same shifting, driven by the concentration gradient alone with the walls fixed,
   until the kernel-summed density of the layout is nearly uniform.
@@ -43,8 +44,9 @@ def shift_displacement(pos, rho, mass, n_fluid, offsets, neighbours, wall_normal
     """dr_a = -coefficient * sum_b V_b (1 + R (W/W_dx)^n) grad_a W_ab, capped at ``cap`` and
     kept on the fluid side of every wall neighbour (see the module docstring), with
     V_b = m_b / rho_b, or ``fluid_volume`` > 0 for every particle (the relaxation; the run
-    takes the same sum from shift_sums, with the gradients of its Taylor step). The wall guarantee needs ``cap`` <= half the Verlet skin: a particle
-    without wall neighbours is then farther from every wall than it can move."""
+    takes the same sum from shift_sums, with the gradients of its Taylor step). The wall
+    guarantee needs ``cap`` <= half the Verlet skin: a particle without wall neighbours is
+    then farther from every wall than it can move."""
     norm_w = kernel_norm(sigma, h, periods)
     norm = norm_w / h
     inv_h = 1.0 / h
@@ -183,27 +185,6 @@ def apply_shift(pos, dr, n_fluid, periods, reference):
             moved += d * d
         largest = max(largest, moved)
     return math.sqrt(largest)
-
-
-@njit(parallel=True, cache=True)
-def density_diffusion(pos, rho, mass, n_fluid, offsets, neighbours, kcode, h, sigma,
-                      support, periods, delta, c0, drho):
-    """drho_a += 2 delta h c0 sum_b V_b (rho_a - rho_b) (r_ab . grad_a W_ab) / r^2
-    (Molteni & Colagrossi 2009, eq. 9), fluid neighbours only."""
-    norm = kernel_norm(sigma, h, periods) / h
-    scale = 2.0 * delta * h * c0
-    inv_h = 1.0 / h
-    for a in prange(n_fluid):
-        total = 0.0
-        for k in range(offsets[a], offsets[a + 1]):
-            b = neighbours[k]
-            if b >= n_fluid:
-                continue
-            r = separation(pos, a, b, periods)[3]
-            q = r * inv_h
-            total += (mass[b] / rho[b] * (rho[a] - rho[b]) * norm * shape_derivative(kcode, q)
-                      * inverse_or_zero(r))
-        drho[a] += scale * total
 
 
 def kernel_at_spacing(system, dx: float) -> float:

@@ -121,13 +121,21 @@ def test_shifting_interval_shifts_every_kth_step():
     assert system.calls["shift"] == 5
 
 
-def diffusion_rate(system, delta=0.1):
-    drho = np.zeros(system.n_total)
-    nl = system.nlist
-    regularisation.density_diffusion(system.pos, system.rho, system.mass, system.n_fluid,
-                                     nl.offsets, nl.neighbours, *system._common(), delta,
-                                     system.c0, drho)
-    return drho[: system.n_fluid]
+def diffusion_rate(system, delta=0.1, antuono=False):
+    """The density-diffusion rate of the fluid at rest (so the continuity term is zero),
+    from the force pass that computes the continuity density's rate; with ``antuono`` the
+    first pass fills the density gradient its difference needs."""
+    n = system.n_fluid
+    rho = system.rho[:n].copy()
+    system.vel[:] = 0.0
+    system.vforce[:] = 0.0
+    system.summation = False
+    system.delta = delta
+    system.antuono = antuono
+    for _ in range(2 if antuono else 1):
+        system.rho[:n] = rho
+        system.compute_forces()
+    return system.drho[:n].copy()
 
 
 def test_density_diffusion_vanishes_for_uniform_density():
@@ -248,21 +256,9 @@ def test_smoothing_coefficient_is_the_lattice_laplacians_leading_error():
 
 
 def antuono_rates(system, rho_field):
-    """(Molteni, Antuono) density-diffusion rates at rest for the fluid density field, from
-    the force pass that computes the continuity density's rate."""
-    n = system.n_fluid
-    system.vel[:] = 0.0
-    system.vforce[:] = 0.0
-    system.summation = False
-    system.delta = 0.1
-    out = []
-    for antuono in (False, True):
-        system.antuono = antuono
-        for _ in range(2 if antuono else 1):  # the first pass fills the gradient
-            system.rho[:n] = rho_field
-            system.compute_forces()
-        out.append(system.drho[:n].copy())
-    return out
+    """(Molteni, Antuono) density-diffusion rates at rest for the fluid density field."""
+    system.rho[: system.n_fluid] = rho_field
+    return [diffusion_rate(system, antuono=antuono) for antuono in (False, True)]
 
 
 def test_antuono_diffusion_leaves_a_smooth_density_field_nearly_alone_and_conserves():
