@@ -116,16 +116,18 @@ def density_from_pressure(p, rho0, c0, gamma, tait):
 
 
 @njit(cache=True, inline="always")
-def state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2):
-    """Pressure from the equation of state and the per-particle factors of the pair loop."""
+def state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2, p_background):
+    """Pressure from the equation of state and the per-particle factors of the pair loop;
+    the pressure gradient sees p + p_background (see accelerations)."""
     p[a] = pressure_from_density(rho[a], rho0, c0, gamma, tait)
     inv_rho[a] = 1.0 / rho[a]
-    p_over_rho2[a] = p[a] * inv_rho[a] * inv_rho[a]
+    p_over_rho2[a] = (p[a] + p_background) * inv_rho[a] * inv_rho[a]
 
 
 @njit(parallel=True, cache=True, fastmath=PAIR_MATH)
 def summation_density(pos, n_fluid, offsets, neighbours, mass, kcode, h, sigma, support,
-                      periods, rho0, c0, gamma, tait, rho, p, inv_rho, p_over_rho2):
+                      periods, rho0, c0, gamma, tait, rho, p, inv_rho, p_over_rho2,
+                      p_background):
     """rho_a = sum_b m_b W_ab, self term included (Monaghan 1992), then the equation of state."""
     norm = kernel_norm(sigma, h, periods)
     inv_h = 1.0 / h
@@ -138,13 +140,13 @@ def summation_density(pos, n_fluid, offsets, neighbours, mass, kcode, h, sigma, 
             if not outside(kcode, q, support):
                 total += mass[b] * shape(kcode, q)
         rho[a] = norm * total
-        state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2)
+        state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2, p_background)
 
 
 @njit(parallel=True, cache=True)
 def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, wall_velocity,
                       wall_normal, kcode, h, sigma, support, periods, force, rho0, c0, gamma,
-                      tait, inv_rho, p_over_rho2):
+                      tait, inv_rho, p_over_rho2, p_background):
     """Wall pressure, density and mirrored velocity from the fluid (Adami et al. 2012, eqs 22, 27).
 
     p_w = (sum_f p_f W_wf + g_n sum_f rho_f (r_wf . n) W_wf) / sum_f W_wf with g_n = g . n
@@ -192,7 +194,7 @@ def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, w
                 vel[w, c] = wall_velocity[s, c]
         rho[w] = density_from_pressure(p[w], rho0, c0, gamma, tait)
         inv_rho[w] = 1.0 / rho[w]
-        p_over_rho2[w] = p[w] * inv_rho[w] * inv_rho[w]
+        p_over_rho2[w] = (p[w] + p_background) * inv_rho[w] * inv_rho[w]
 
 
 MIRROR, LINEAR, QUADRATIC = 0, 1, 2  # wall velocity models, see accelerations
@@ -218,11 +220,16 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
                   wall_normal, wall_distance, wall_velocity, wall_curvature, wall_axis, kcode, h, sigma, support, periods,
                   nu, eta2, force, alpha, c0, wall_model, beta_max, correction, moment,
                   smoothing_c, viscous_prev, viscous_out, acc, rho, diffusion_scale, grad_rho,
-                  grad_rho_out, drho):
+                  grad_rho_out, drho, tensor=None, fourth_out=None):
     """Pressure gradient, laminar viscosity, artificial viscosity and body force, and
     (``drho`` not None) the continuity density's rate in the same pass.
 
-    Pressure: -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab (thesis eq. 1.36).
+    Pressure: -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab (thesis eq. 1.36), with
+    p = the equation of state's pressure + a constant background pressure (the pair factors
+    p_over_rho2, see state): it vanishes in the exact gradient, but keeps the pair forces
+    repulsive, and rows sliding past each other stay a lattice (Adami, Hu & Adams 2013 use
+    one in their transport velocity, and warn of its zeroth-order error: the channel at
+    Re 100, quintic, 20 across, 0.064 % at 0.3 rho U^2, 0.16 % at 1, 3.7 % at 10).
     Viscosity: sum_b m_b (mu_a + mu_b)/(rho_a rho_b) r_ab.grad_a W_ab/(r^2 + eta^2) v_ab
     (Morris, Fox & Zhu 1997, eq. 8), with mu = rho nu so the fluid has exactly nu.
     Wall velocity (``wall_model``): MIRROR uses the Adami mirror value stored in vel;
@@ -240,6 +247,14 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
     equals 1 for an exact quadrature of the kernel (the trace of the Laplacian
     renormalisation of Fatehi & Manzari 2011). ``moment`` is written for the next step;
     an all-ones ``correction`` switches the correction off.
+    Tensor form (2D, ``tensor`` not None): the pair term is scaled by the mean of
+    r_hat . C r_hat over a and b (that of a for a wall neighbour), with C_a the symmetric
+    2 x 2 matrix that makes sum_b V_b (-r dW/dr)/(r^2+eta^2) (r_hat . C_a r_hat) r_ab r_ab
+    the identity (sph.equations.tensor_correction, from the fourth moments this pass
+    writes to ``fourth_out``), so the operator is exact for every quadratic field, not only
+    in the trace: rows sliding past each other (a sheared lattice, 0.5 spacing per row)
+    leave the trace near 1 but weaken d2u/dy2 by 0.55 % (quintic), which made the channel
+    at Re 100 0.27 % fast at every resolution.
     Smoothing correction (``smoothing_c`` = c > 0, fluid pairs only): the kernel Laplacian
     L_h has the symbol -k^2 (1 - c k^2 + O(h^4)), so L = L_h - c L_h^2 to fourth order
     (the modified-equation / Richardson argument); the viscous acceleration gets
@@ -281,6 +296,7 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
         fa0 = fa1 = fa2 = 0.0
         rate = 0.0
         diffusion = 0.0
+        t0 = t1 = t2 = t3 = t4 = 0.0
         g0 = g1 = g2 = 0.0
         if viscous_prev is not None:
             fa0 = viscous_prev[a, 0]
@@ -297,8 +313,22 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
             smoothed = r * dwdr / (r2 + eta2)  # r_ab . grad W / (r^2 + eta^2)
             mb = mass[b]
             second_moment -= mb * inv_rho[b] * smoothed * r2
+            correction_b = correction[b]
+            if tensor is not None and r2 > 0.0:
+                inv_r2 = 1.0 / r2
+                xx, xy, yy = rx * rx * inv_r2, rx * ry * inv_r2, ry * ry * inv_r2
+                weight = -mb * inv_rho[b] * smoothed * r2
+                t0 += weight * xx * xx
+                t1 += weight * xx * xy
+                t2 += weight * xx * yy
+                t3 += weight * xy * yy
+                t4 += weight * yy * yy
+                ca = tensor[a, 0] * xx + 2.0 * tensor[a, 1] * xy + tensor[a, 2] * yy
+                if b < n_fluid:
+                    correction_b = (tensor[b, 0] * xx + 2.0 * tensor[b, 1] * xy
+                                    + tensor[b, 2] * yy)
             if b < n_fluid:
-                scale = 0.5 * (ca + correction[b])
+                scale = 0.5 * (ca + correction_b)
                 vx = ua - vel[b, 0]
                 vy = va - vel[b, 1]
                 vz = wa - third(vel, b, periods)
@@ -402,6 +432,12 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
             if three:
                 viscous_out[a, 2] = lz
         moment[a] = inv_dim * second_moment
+        if tensor is not None:
+            fourth_out[a, 0] = t0
+            fourth_out[a, 1] = t1
+            fourth_out[a, 2] = t2
+            fourth_out[a, 3] = t3
+            fourth_out[a, 4] = t4
         if drho is not None:
             drho[a] = rate + diffusion_scale * diffusion
             if grad_rho is not None:
@@ -411,10 +447,39 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
                     grad_rho_out[a, 2] = g2
 
 
+@njit(cache=True, inline="always")
+def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):
+    return (a00 * (a11 * a22 - a12 * a21) - a01 * (a10 * a22 - a12 * a20)
+            + a02 * (a10 * a21 - a11 * a20))
+
+
 @njit(parallel=True, cache=True)
-def equation_of_state(rho, n_fluid, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2):
+def tensor_correction(fourth, n_fluid, tensor):
+    """C_a = (c_xx, c_xy, c_yy) with sum_b w_ab (r_hat . C_a r_hat) r_ab r_ab = I, from the
+    fourth moments T_k = sum_b w_ab r^2 x^(4-k) y^k / r^4 (k = 0..4) that accelerations
+    writes: [[T0, 2 T1, T2], [T1, 2 T2, T3], [T2, 2 T3, T4]] C = (1, 0, 1) by Cramer's
+    rule; the isotropic 2 / (T0 + 2 T2 + T4) (the trace correction) where it is singular."""
     for a in prange(n_fluid):
-        state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2)
+        t0, t1, t2, t3, t4 = (fourth[a, 0], fourth[a, 1], fourth[a, 2], fourth[a, 3],
+                              fourth[a, 4])
+        det = _det3(t0, 2.0 * t1, t2, t1, 2.0 * t2, t3, t2, 2.0 * t3, t4)
+        trace = t0 + 2.0 * t2 + t4
+        if trace > 0.0 and abs(det) > 1e-6 * trace * trace * trace:
+            tensor[a, 0] = _det3(1.0, 2.0 * t1, t2, 0.0, 2.0 * t2, t3, 1.0, 2.0 * t3, t4) / det
+            tensor[a, 1] = _det3(t0, 1.0, t2, t1, 0.0, t3, t2, 1.0, t4) / det
+            tensor[a, 2] = _det3(t0, 2.0 * t1, 1.0, t1, 2.0 * t2, 0.0, t2, 2.0 * t3, 1.0) / det
+        else:
+            c = 2.0 / trace if trace > 0.0 else 1.0
+            tensor[a, 0] = c
+            tensor[a, 1] = 0.0
+            tensor[a, 2] = c
+
+
+@njit(parallel=True, cache=True)
+def equation_of_state(rho, n_fluid, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2,
+                      p_background):
+    for a in prange(n_fluid):
+        state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2, p_background)
 
 
 @njit(cache=True)

@@ -74,6 +74,8 @@ class System:
     dx: float = 0.0  # mean particle spacing, m
     antuono: bool = False  # density diffusion with Antuono et al. 2010's gradient term
     smoothing_c: float = 0.0  # c of the viscous smoothing correction L_h - c L_h^2, m^2 (0 = off)
+    p_background: float = 0.0  # background pressure of the pressure gradient, Pa
+    tensor_corrected: bool = False  # 2D: the tensor form of the Laplacian correction
     disordered: bool = False  # particles off any lattice: neighbour rows in cell order (neighbours.build)
     nlist: neighbours.NeighbourList | None = None
     rebuilds: int = 0
@@ -91,6 +93,10 @@ class System:
         self.drho = np.zeros(n)
         self.drho_previous = None  # drho/dt of the previous step (the trapezoidal density)
         self.correction = np.ones(n)
+        # C_a of the tensor correction (c_xx, c_xy, c_yy) and the fourth moments behind it
+        rows = self.n_fluid if self.tensor_corrected else 1
+        self.tensor = np.tile(np.array([1.0, 0.0, 1.0]), (rows, 1))
+        self.fourth = np.zeros((rows, 5))
         self.moment = np.ones(n)
         self.inv_rho = 1.0 / self.rho
         self.p_over_rho2 = np.zeros(n)
@@ -133,16 +139,17 @@ class System:
         if self.summation:
             equations.summation_density(self.pos, self.n_fluid, nl.offsets, nl.neighbours,
                                         self.mass, *self._common(), *eos, self.rho, self.p,
-                                        self.inv_rho, self.p_over_rho2)
+                                        self.inv_rho, self.p_over_rho2, self.p_background)
             self.calls["summation_density"] += 1
         else:
             equations.equation_of_state(self.rho, self.n_fluid, *eos, self.p, self.inv_rho,
-                                        self.p_over_rho2)
+                                        self.p_over_rho2, self.p_background)
         if self.n_total > self.n_fluid:
             equations.extrapolate_walls(self.pos, self.vforce, self.rho, self.p, self.n_fluid,
                                         self.n_total, nl.offsets, nl.neighbours,
                                         self.wall_velocity, self.wall_normal, *self._common(),
-                                        self.force, *eos, self.inv_rho, self.p_over_rho2)
+                                        self.force, *eos, self.inv_rho, self.p_over_rho2,
+                                        self.p_background)
             self.calls["extrapolate_walls"] += 1
         equations.accelerations(self.pos, self.vforce, self.inv_rho, self.p_over_rho2,
                                 self.mass, self.n_fluid, nl.offsets, nl.neighbours,
@@ -154,7 +161,8 @@ class System:
                                 self.viscous_next, self.acc, self.rho,
                                 2.0 * self.delta * self.h * self.c0,
                                 self.grad_rho if self.antuono else None, self.grad_rho_next,
-                                None if self.summation else self.drho)
+                                None if self.summation else self.drho,
+                                self.tensor if self.tensor_corrected else None, self.fourth)
         self.calls["accelerations"] += 1
         if not self.summation:
             self.calls["continuity_rate"] += 1  # fused into the acceleration pass
@@ -164,7 +172,9 @@ class System:
                 self.grad_rho, self.grad_rho_next = self.grad_rho_next, self.grad_rho
         if self.smoothing_c > 0.0:
             self.viscous, self.viscous_next = self.viscous_next, self.viscous
-        if self.corrected:
+        if self.tensor_corrected:
+            equations.tensor_correction(self.fourth, self.n_fluid, self.tensor)
+        elif self.corrected:
             np.divide(1.0, self.moment[: self.n_fluid], out=self.correction[: self.n_fluid])
 
     def step(self, dt):
@@ -197,7 +207,8 @@ class System:
             self.rho[:n] = rho_n + 0.5 * dt * (self.drho_previous + self.drho[:n])
             self.drho_previous[:] = self.drho[:n]
             equations.equation_of_state(self.rho, n, self.rho0, self.c0, self.gamma, self.tait,
-                                        self.p, self.inv_rho, self.p_over_rho2)
+                                        self.p, self.inv_rho, self.p_over_rho2,
+                                        self.p_background)
         equations.kick(self.vel, self.acc, n, 0.5 * dt)
 
     def shifts_at(self, step: int) -> bool:

@@ -63,6 +63,18 @@ class Kernel:
     # 0.05, 0.06 % at 10, 20, 40 across) and converges at 1.1 dx (0.06, 0.009 %). Measured
     # with the assembled viscous operator and confirmed by runs (README). None = 3 dx / support.
     h_over_dx_3d: float | None = None
+    # Default background pressure / (rho0 U^2) in scenes with walls (the ``background_pressure``
+    # parameter). Without one, rows sliding past each other in the channel at Re 100 turn
+    # unstable near the walls after ~0.17 s (a within-row perturbation growing from
+    # round-off at about the wall shear rate) and the flow ends up 3-5 % slow; too much adds
+    # a drag (the zeroth-order error). Channel at Re 100, 20 across, L2 at t = 1 s (tensor
+    # Laplacian correction): quintic 3.7 % without, unstable at 0.1, 0.029 % at 0.2, 0.051 %
+    # at 0.3, 0.16 % at 1; gaussian 4.8 % without, 0.89 % at 0.2, 0.35 % at 0.3, 2.0 % at 1;
+    # cubic 18 % without, 25 % at 0.2, 0.52 % at 0.3, 0.23 % at 0.5, 0.26 % at 1; Wendland
+    # 18.6 % without, 6.9 % at 0.3, 0.80 % at 0.5, 2.5 % at 1; quadratic 2.4 % without and
+    # worse with any (4.5 % at 0.1, 8.4 % at 0.3). Each default sits above the smallest
+    # stable value, not at the most accurate.
+    background_pressure: float = 0.3
 
     def loop_code(self, disordered: bool) -> int:
         """The code the particle loops use: the branch-free variant, if any, for disordered
@@ -115,16 +127,16 @@ KERNELS = {k.name: k for k in [
            dt_factor=1.5, dt_factor_3d=1.4, h_over_dx_3d=1.1),
     Kernel("quadratic", 1, 2.0, {1: 1.0, 2: 2 / math.pi, 3: 5 / (4 * math.pi)},
            1.2, "Johnson, Stryk & Beissel 1996; thesis eq. 1.38",
-           dt_factor=1.0, dt_factor_3d=1.0, h_over_dx_3d=1.5),
+           dt_factor=1.0, dt_factor_3d=1.0, h_over_dx_3d=1.5, background_pressure=0.0),
     Kernel("cubic", 2, 2.0, {1: 2 / 3, 2: 10 / (7 * math.pi), 3: 1 / math.pi},
            1.2, "Monaghan & Lattanzio 1985; thesis eq. 1.39",
-           dt_factor=1.0, dt_factor_3d=0.75, h_over_dx_3d=2.0),
+           dt_factor=1.0, dt_factor_3d=0.75, h_over_dx_3d=2.0, background_pressure=0.5),
     Kernel("quintic", 3, 3.0, {1: 1 / 120, 2: 7 / (478 * math.pi), 3: 1 / (120 * math.pi)},
            0.8, "Morris, Fox & Zhu 1997 quintic spline",
            dt_factor=1.5, dt_factor_3d=1.5, h_over_dx_3d=1.0),
     Kernel("wendland", 4, 2.0, {1: 3 / 4, 2: 7 / (4 * math.pi), 3: 21 / (16 * math.pi)},
            1.2, "Wendland 1995 C2; thesis eq. 1.40 ('quintic')",
-           dt_factor=1.0, dt_factor_3d=0.8, h_over_dx_3d=1.5),
+           dt_factor=1.0, dt_factor_3d=0.8, h_over_dx_3d=1.5, background_pressure=0.5),
 ]}
 
 

@@ -141,6 +141,20 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        exclusive_minimum=True),
     _P("laplacian_correction", True, "-", bool, "scale the viscous term so the kernel's "
        "discrete second moment is exact (see README 'Accuracy')"),
+    _P("laplacian_correction_form", "auto", "-", str, "form of the Laplacian correction: "
+       "trace = one scale per particle (the trace of the second moment); tensor = 2D only, a "
+       "2 x 2 matrix per particle that makes the second moment the identity, exact for every "
+       "quadratic field (rows sliding past each other weaken the trace-corrected d2u/dy2 by "
+       "up to 0.55 %, quintic; see sph.equations.tensor_correction; ~35 % more a step); "
+       "auto = tensor where rows slide (a 2D scene with walls and a shear strain "
+       "v0 t_end / D > 0.01), trace elsewhere (taylor_green: tensor measured worse at 25 "
+       "across, 0.54 % against 0.42 % L2)", choices=("auto", "trace", "tensor")),
+    _P("background_pressure", None, "-", float, "constant background pressure of the "
+       "pressure gradient / (rho0 U^2), U = reference speed: keeps the pair forces repulsive "
+       "where rows of particles slide past each other, at the price of a zeroth-order error "
+       "(null = the kernel's value where rows slide: a scene with walls and a shear strain "
+       "v0 t_end / D > 0.01, see sph.kernels; 0 elsewhere)",
+       0.0, 1000.0, nullable=True),
     _P("smoothing_correction", "auto", "-", str, "fourth-order viscous term L_h - c L_h^2 "
        "(c from the kernel's moments, the one-step-old L_h u; fluid pairs only, see "
        "sph.equations.accelerations): auto = on where the scene asks for it (taylor_green: "

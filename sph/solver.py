@@ -15,7 +15,7 @@ import numpy as np
 from . import budget, equations, io, kernels, measure, regularisation, scenes
 from .equations import density_from_pressure
 from .integrator import System, stable_time_step
-from .params import parameter_hash, validate
+from .params import ParameterError, parameter_hash, validate
 
 Progress = Callable[[float, float, int, int], None]  # (simulated t, t_end, step, steps)
 
@@ -44,7 +44,8 @@ def plan(params: dict) -> dict:
     density_method = p["density_method"]
     if density_method == "auto":
         density_method = g.get("auto", {}).get("density_method", "summation")
-    info = dict(**remedies(p, g, density_method), density_method=density_method, params=p,
+    info = dict(**remedies(p, g, density_method), **_pressure_and_laplacian(p, g, kernel),
+                density_method=density_method, params=p,
                 **g, c0=c0, dt_factor=dt_factor, acoustic_dt_factor=acoustic_dt_factor,
                 dt=p["output_interval"] / steps_per_output, steps_per_output=steps_per_output,
                 output_times=outputs, steps=outputs * steps_per_output,
@@ -53,6 +54,32 @@ def plan(params: dict) -> dict:
     info["memory_bytes"] = budget.memory_bytes(info)
     info["estimated_cpu_hours"] = budget.cpu_hours(info)
     return info
+
+
+#: shear strain U t_end / D above which the rows of a walled lattice count as sliding past
+#: each other (near the channel's walls the strain is 4x this: 0.04 spacings per row at
+#: the threshold, where the trace correction's error is ~0.01 %; the thesis's case has 0.0075)
+SLIDING_STRAIN = 0.01
+
+
+def _pressure_and_laplacian(p: dict, g: dict, kernel: kernels.Kernel) -> dict:
+    """The background pressure (Pa) and the Laplacian correction's form that the auto
+    settings resolve to: both only where lattice rows slide past walls and each other (a
+    scene with walls and a shear strain above SLIDING_STRAIN); elsewhere the run is the one
+    without them, bit for bit (the tensor form costs ~35 % a step)."""
+    sliding = (g["wall_particles"] > 0
+               and g["reference_speed"] * p["t_end"] / p["diameter"] > SLIDING_STRAIN)
+    factor = p["background_pressure"]
+    if factor is None:
+        factor = kernel.background_pressure if sliding else 0.0
+    form = p["laplacian_correction_form"]
+    if form == "tensor" and g["dim"] != 2:
+        raise ParameterError("laplacian_correction_form", form,
+                             f"trace or auto in {g['dim']}D (the tensor form is 2D only)")
+    tensor = p["laplacian_correction"] and (
+        form == "tensor" or (form == "auto" and sliding and g["dim"] == 2))
+    return dict(background_pressure_pa=factor * p["density"] * g["reference_speed"] ** 2,
+                background_pressure_factor=factor, tensor_correction_on=tensor)
 
 
 def remedies(p: dict, g: dict, density_method: str) -> dict:
@@ -114,6 +141,8 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         summation=info["density_method"] == "summation",
         wall_model=equations.WALL_MODELS[p["wall_velocity"]],
         skin=info["neighbour_skin"] * scene.sizes["dx"], corrected=p["laplacian_correction"],
+        tensor_corrected=info["tensor_correction_on"],
+        p_background=info["background_pressure_pa"],
         shift_coefficient=p["shifting_coefficient"] if info["shifting_on"] else 0.0,
         shift_speed=scene.reference_speed, shift_interval=p["shifting_interval"],
         delta=info["density_diffusion_delta"],
@@ -225,6 +254,9 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         **relaxed, shifting_applied="delta-plus (Sun et al. 2017) with Taylor correction"
         if info["shifting_on"] else "none",
         density_diffusion_applied=info["density_diffusion_delta"],
+        background_pressure_applied=info["background_pressure_pa"],
+        laplacian_correction_applied=("tensor" if info["tensor_correction_on"] else "trace")
+        if p["laplacian_correction"] else "none",
         smoothing_correction=system.smoothing_c,
         density_diffusion_form="antuono" if system.antuono else "molteni",
         wall_seconds=clock.perf_counter() - started, params_hash=parameter_hash(p))
@@ -234,6 +266,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
                     particles_across=sizes["particles_across"],
                     neighbour_skin=info["neighbour_skin"],
                     h_over_dx=sizes["h"] / sizes["dx"], smoothing_length=sizes["h"],
+                    background_pressure=info["background_pressure_factor"],
                     body_force=scene.body_force[0], dt_factor=info["dt_factor"],
                     wall_layers=sizes["wall_layers"],
                     profile_bins=len(scene.profile.edges) - 1 if scene.profile else None)
@@ -257,7 +290,7 @@ def _consistent_masses(system: System) -> tuple[int, float]:
         equations.summation_density(system.pos, n, nl.offsets, nl.neighbours, system.mass,
                                     *system._common(), system.rho0, system.c0, system.gamma,
                                     system.tait, system.rho, system.p, system.inv_rho,
-                                    system.p_over_rho2)
+                                    system.p_over_rho2, system.p_background)
         ratio = system.rho0 / system.rho[:n]
         if np.abs(ratio - 1).max() < MASS_TOLERANCE:
             break

@@ -262,6 +262,46 @@ properties:
                   type: boolean
                 description: 'values to sweep: scale the viscous term so the kernel''s discrete second
                   moment is exact (see README ''Accuracy'') [-]'
+              laplacian_correction_form:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'form of the Laplacian correction: trace = one scale per particle (the
+                    trace of the second moment); tensor = 2D only, a 2 x 2 matrix per particle that makes
+                    the second moment the identity, exact for every quadratic field (rows sliding past
+                    each other weaken the trace-corrected d2u/dy2 by up to 0.55 %, quintic; see sph.equations.tensor_correction);
+                    auto = tensor in 2D scenes with walls, trace elsewhere (taylor_green: tensor measured
+                    worse at 25 across, 0.54 % against 0.42 % L2) [-]'
+                  type: string
+                  enum:
+                  - auto
+                  - trace
+                  - tensor
+                description: 'values to sweep: form of the Laplacian correction: trace = one scale per
+                  particle (the trace of the second moment); tensor = 2D only, a 2 x 2 matrix per particle
+                  that makes the second moment the identity, exact for every quadratic field (rows sliding
+                  past each other weaken the trace-corrected d2u/dy2 by up to 0.55 %, quintic; see sph.equations.tensor_correction);
+                  auto = tensor in 2D scenes with walls, trace elsewhere (taylor_green: tensor measured
+                  worse at 25 across, 0.54 % against 0.42 % L2) [-]'
+              background_pressure:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'constant background pressure of the pressure gradient / (rho0 U^2), U
+                    = reference speed: keeps the pair forces repulsive where rows of particles slide past
+                    each other, at the price of a zeroth-order error (null = the kernel''s value in scenes
+                    with walls, see sph.kernels; 0 without walls) [-]'
+                  type:
+                  - number
+                  - 'null'
+                  minimum: 0.0
+                  maximum: 1000.0
+                description: 'values to sweep: constant background pressure of the pressure gradient /
+                  (rho0 U^2), U = reference speed: keeps the pair forces repulsive where rows of particles
+                  slide past each other, at the price of a zeroth-order error (null = the kernel''s value
+                  in scenes with walls, see sph.kernels; 0 without walls) [-]'
               smoothing_correction:
                 type: array
                 minItems: 1
@@ -753,6 +793,28 @@ properties:
                 description: scale the viscous term so the kernel's discrete second moment is exact (see
                   README 'Accuracy') [-]
                 type: boolean
+              laplacian_correction_form:
+                description: 'form of the Laplacian correction: trace = one scale per particle (the trace
+                  of the second moment); tensor = 2D only, a 2 x 2 matrix per particle that makes the
+                  second moment the identity, exact for every quadratic field (rows sliding past each
+                  other weaken the trace-corrected d2u/dy2 by up to 0.55 %, quintic; see sph.equations.tensor_correction);
+                  auto = tensor in 2D scenes with walls, trace elsewhere (taylor_green: tensor measured
+                  worse at 25 across, 0.54 % against 0.42 % L2) [-]'
+                type: string
+                enum:
+                - auto
+                - trace
+                - tensor
+              background_pressure:
+                description: 'constant background pressure of the pressure gradient / (rho0 U^2), U =
+                  reference speed: keeps the pair forces repulsive where rows of particles slide past
+                  each other, at the price of a zeroth-order error (null = the kernel''s value in scenes
+                  with walls, see sph.kernels; 0 without walls) [-]'
+                type:
+                - number
+                - 'null'
+                minimum: 0.0
+                maximum: 1000.0
               smoothing_correction:
                 description: 'fourth-order viscous term L_h - c L_h^2 (c from the kernel''s moments, the
                   one-step-old L_h u; fluid pairs only, see sph.equations.accelerations): auto = on where
