@@ -270,9 +270,10 @@ properties:
                   description: 'form of the Laplacian correction: trace = one scale per particle (the
                     trace of the second moment); tensor = 2D only, a 2 x 2 matrix per particle that makes
                     the second moment the identity, exact for every quadratic field (rows sliding past
-                    each other weaken the trace-corrected d2u/dy2 by up to 0.55 %, quintic; see sph.equations.tensor_correction);
-                    auto = tensor in 2D scenes with walls, trace elsewhere (taylor_green: tensor measured
-                    worse at 25 across, 0.54 % against 0.42 % L2) [-]'
+                    each other weaken the trace-corrected d2u/dy2 by up to 0.55 %, quintic; see sph.equations.tensor_correction;
+                    ~35 % more a step); auto = tensor where rows slide (a 2D scene with walls and a shear
+                    strain v0 t_end / D > 0.01), trace elsewhere (taylor_green: tensor measured worse
+                    at 25 across, 0.54 % against 0.42 % L2) [-]'
                   type: string
                   enum:
                   - auto
@@ -281,9 +282,10 @@ properties:
                 description: 'values to sweep: form of the Laplacian correction: trace = one scale per
                   particle (the trace of the second moment); tensor = 2D only, a 2 x 2 matrix per particle
                   that makes the second moment the identity, exact for every quadratic field (rows sliding
-                  past each other weaken the trace-corrected d2u/dy2 by up to 0.55 %, quintic; see sph.equations.tensor_correction);
-                  auto = tensor in 2D scenes with walls, trace elsewhere (taylor_green: tensor measured
-                  worse at 25 across, 0.54 % against 0.42 % L2) [-]'
+                  past each other weaken the trace-corrected d2u/dy2 by up to 0.55 %, quintic; see sph.equations.tensor_correction;
+                  ~35 % more a step); auto = tensor where rows slide (a 2D scene with walls and a shear
+                  strain v0 t_end / D > 0.01), trace elsewhere (taylor_green: tensor measured worse at
+                  25 across, 0.54 % against 0.42 % L2) [-]'
               background_pressure:
                 type: array
                 minItems: 1
@@ -291,8 +293,9 @@ properties:
                 items:
                   description: 'constant background pressure of the pressure gradient / (rho0 U^2), U
                     = reference speed: keeps the pair forces repulsive where rows of particles slide past
-                    each other, at the price of a zeroth-order error (null = the kernel''s value in scenes
-                    with walls, see sph.kernels; 0 without walls) [-]'
+                    each other, at the price of a zeroth-order error (null = the kernel''s value where
+                    rows slide: a scene with walls and a shear strain v0 t_end / D > 0.01, see sph.kernels;
+                    0 elsewhere) [-]'
                   type:
                   - number
                   - 'null'
@@ -301,7 +304,8 @@ properties:
                 description: 'values to sweep: constant background pressure of the pressure gradient /
                   (rho0 U^2), U = reference speed: keeps the pair forces repulsive where rows of particles
                   slide past each other, at the price of a zeroth-order error (null = the kernel''s value
-                  in scenes with walls, see sph.kernels; 0 without walls) [-]'
+                  where rows slide: a scene with walls and a shear strain v0 t_end / D > 0.01, see sph.kernels;
+                  0 elsewhere) [-]'
               smoothing_correction:
                 type: array
                 minItems: 1
@@ -797,9 +801,10 @@ properties:
                 description: 'form of the Laplacian correction: trace = one scale per particle (the trace
                   of the second moment); tensor = 2D only, a 2 x 2 matrix per particle that makes the
                   second moment the identity, exact for every quadratic field (rows sliding past each
-                  other weaken the trace-corrected d2u/dy2 by up to 0.55 %, quintic; see sph.equations.tensor_correction);
-                  auto = tensor in 2D scenes with walls, trace elsewhere (taylor_green: tensor measured
-                  worse at 25 across, 0.54 % against 0.42 % L2) [-]'
+                  other weaken the trace-corrected d2u/dy2 by up to 0.55 %, quintic; see sph.equations.tensor_correction;
+                  ~35 % more a step); auto = tensor where rows slide (a 2D scene with walls and a shear
+                  strain v0 t_end / D > 0.01), trace elsewhere (taylor_green: tensor measured worse at
+                  25 across, 0.54 % against 0.42 % L2) [-]'
                 type: string
                 enum:
                 - auto
@@ -808,8 +813,9 @@ properties:
               background_pressure:
                 description: 'constant background pressure of the pressure gradient / (rho0 U^2), U =
                   reference speed: keeps the pair forces repulsive where rows of particles slide past
-                  each other, at the price of a zeroth-order error (null = the kernel''s value in scenes
-                  with walls, see sph.kernels; 0 without walls) [-]'
+                  each other, at the price of a zeroth-order error (null = the kernel''s value where rows
+                  slide: a scene with walls and a shear strain v0 t_end / D > 0.01, see sph.kernels; 0
+                  elsewhere) [-]'
                 type:
                 - number
                 - 'null'
