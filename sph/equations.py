@@ -313,8 +313,8 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
             smoothed = r * dwdr / (r2 + eta2)  # r_ab . grad W / (r^2 + eta^2)
             mb = mass[b]
             second_moment -= mb * inv_rho[b] * smoothed * r2
-            correction_b = correction[b]
-            if tensor is not None and r2 > 0.0:
+            correction_a, correction_b = ca, correction[b]
+            if tensor is not None and r2 > 0.0:  # r_hat . C r_hat instead (2D)
                 inv_r2 = 1.0 / r2
                 xx, xy, yy = rx * rx * inv_r2, rx * ry * inv_r2, ry * ry * inv_r2
                 weight = -mb * inv_rho[b] * smoothed * r2
@@ -323,17 +323,17 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
                 t2 += weight * xx * yy
                 t3 += weight * xy * yy
                 t4 += weight * yy * yy
-                ca = tensor[a, 0] * xx + 2.0 * tensor[a, 1] * xy + tensor[a, 2] * yy
+                correction_a = tensor[a, 0] * xx + 2.0 * tensor[a, 1] * xy + tensor[a, 2] * yy
                 if b < n_fluid:
                     correction_b = (tensor[b, 0] * xx + 2.0 * tensor[b, 1] * xy
                                     + tensor[b, 2] * yy)
             if b < n_fluid:
-                scale = 0.5 * (ca + correction_b)
+                scale = 0.5 * (correction_a + correction_b)
                 vx = ua - vel[b, 0]
                 vy = va - vel[b, 1]
                 vz = wa - third(vel, b, periods)
             else:
-                scale = ca
+                scale = correction_a
                 w = b - n_fluid
                 if wall_model == MIRROR:
                     vx = ua - vel[b, 0]
