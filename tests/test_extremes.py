@@ -14,7 +14,8 @@ layouts) both run and stay accurate (20 across: random 0.39 %, jitter 0.2 0.50 %
 loses accuracy: the channel's flow is uniform along x and divergence-free, so nothing
 compresses it (it was 14.5 % off while the wall pressure took Adami's head term along
 the body force, see sph.equations.extrapolate_walls). Quintic needs 12 particles across
-for < 1 % (1.4 % at 10)."""
+for < 1 % (1.4 % at 10). At Re 100 the rows sliding past each other need the background
+pressure (sph.kernels) to stay a lattice."""
 from __future__ import annotations
 
 import math
@@ -125,3 +126,14 @@ def test_wide_support_is_stable_with_the_default_time_step(kernel, h_over_dx):
     before that, quintic at h = 1.5 dx and dt_factor 1.5 diverged within 0.1 s."""
     ds = run(kernel=kernel, h_over_dx=h_over_dx, particles_across=12)
     assert ds.attrs["status"] == "completed" and final_error(ds) < 0.01
+
+
+@pytest.mark.parametrize("kernel", ["quintic", "gaussian", "cubic", "wendland"])
+def test_channel_at_re_100_is_accurate_with_the_defaults_and_not_without_the_background(kernel):
+    """Re 100 (v0 = 0.1 m/s), 12 across, t = 0.5 s: the kernel's background pressure keeps
+    the sliding rows a lattice (measured 0.047 / 0.32 / 0.33 / 0.63 %); without it they turn
+    unstable and the flow ends slow (4.8 / 4.9 / 33 / 26 %). The quadratic kernel has none
+    (worse with any) and stays at 3.5 %."""
+    ds = run(kernel=kernel, v0=0.1)
+    assert ds.attrs["status"] == "completed" and final_error(ds) < 0.01
+    assert final_error(run(kernel=kernel, v0=0.1, background_pressure=0.0)) > 0.02
