@@ -71,7 +71,7 @@ def test_background_pressure_exerts_no_force_on_a_uniform_lattice():
     system, info = periodic_box(dict(background_pressure=10.0))
     assert info["background_pressure_pa"] == pytest.approx(10.0 * 1000 * 0.1**2)
     system.compute_forces()
-    # pair forces of the background alone are p_b m |grad W| / rho^2 ~ 1e5 m/s^2 here
+    # one pair force of the background alone is p_b V |grad W| / rho ~ 1e2-1e3 m/s^2 here
     assert np.abs(system.acc[: system.n_fluid, 1]).max() < 1e-9
     assert np.abs(system.acc[: system.n_fluid, 0] - system.force[0]).max() < 1e-9
 
