@@ -75,6 +75,11 @@ class Kernel:
     # worse with any (4.5 % at 0.1, 8.4 % at 0.3). Each default sits above the smallest
     # stable value, not at the most accurate.
     background_pressure: float = 0.3
+    # The same in 3D (the pipe at Re 100, 10 across, L2 at t = 0.6 s): quintic 25 % without,
+    # unstable after 0.3 s at 0.3, 0.16 % at 1, 0.54 % at 3. The others are not cured:
+    # gaussian 15 % at 1, 5.3 % at 3; cubic 16 % at 1, diverged at 3; quadratic and
+    # Wendland not measured (quadratic keeps 0, as in 2D).
+    background_pressure_3d: float = 1.0
 
     def loop_code(self, disordered: bool) -> int:
         """The code the particle loops use: the branch-free variant, if any, for disordered
@@ -88,6 +93,9 @@ class Kernel:
         """Factor of the sound-speed limit 0.25 h / (c0 + v): ACOUSTIC_MARGIN x the
         default dt_factor in 2D (that factor was measured where the viscous limit binds)."""
         return self.dt_factor * ACOUSTIC_MARGIN if dim < 3 else self.dt_factor_3d
+
+    def default_background_pressure(self, dim: int) -> float:
+        return self.background_pressure if dim < 3 else self.background_pressure_3d
 
     def default_h_over_dx(self, dim: int) -> float:
         if dim < 3:
@@ -127,7 +135,8 @@ KERNELS = {k.name: k for k in [
            dt_factor=1.5, dt_factor_3d=1.4, h_over_dx_3d=1.1),
     Kernel("quadratic", 1, 2.0, {1: 1.0, 2: 2 / math.pi, 3: 5 / (4 * math.pi)},
            1.2, "Johnson, Stryk & Beissel 1996; thesis eq. 1.38",
-           dt_factor=1.0, dt_factor_3d=1.0, h_over_dx_3d=1.5, background_pressure=0.0),
+           dt_factor=1.0, dt_factor_3d=1.0, h_over_dx_3d=1.5, background_pressure=0.0,
+           background_pressure_3d=0.0),
     Kernel("cubic", 2, 2.0, {1: 2 / 3, 2: 10 / (7 * math.pi), 3: 1 / math.pi},
            1.2, "Monaghan & Lattanzio 1985; thesis eq. 1.39",
            dt_factor=1.0, dt_factor_3d=0.75, h_over_dx_3d=2.0, background_pressure=0.5),

@@ -71,7 +71,7 @@ def _pressure_and_laplacian(p: dict, g: dict, kernel: kernels.Kernel) -> dict:
                and g["reference_speed"] * p["t_end"] / p["diameter"] > SLIDING_STRAIN)
     factor = p["background_pressure"]
     if factor is None:
-        factor = kernel.background_pressure if sliding else 0.0
+        factor = kernel.default_background_pressure(g["dim"]) if sliding else 0.0
     form = p["laplacian_correction_form"]
     if form == "tensor" and g["dim"] != 2:
         raise ParameterError("laplacian_correction_form", form,

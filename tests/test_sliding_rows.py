@@ -103,7 +103,11 @@ def test_auto_resolves_both_where_walled_rows_slide_only():
     assert not vortex["tensor_correction_on"] and vortex["background_pressure_pa"] == 0.0
     pipe = solver.plan(dict(scene="pipe", particles_across=6, length_ratio=0, t_end=0.01,
                             output_interval=0.01))
-    assert not pipe["tensor_correction_on"]
+    assert not pipe["tensor_correction_on"] and pipe["background_pressure_pa"] == 0.0
+    fast_pipe = solver.plan(dict(scene="pipe", particles_across=6, length_ratio=0, v0=0.1,
+                                 t_end=0.01, output_interval=0.01))
+    assert not fast_pipe["tensor_correction_on"]  # 2D only
+    assert fast_pipe["background_pressure_pa"] == pytest.approx(1.0 * 1000 * 0.1**2)  # 3D's
     with pytest.raises(ParameterError, match="laplacian_correction_form"):
         solver.plan(dict(scene="pipe", particles_across=6, length_ratio=0, t_end=0.01,
                          output_interval=0.01, laplacian_correction_form="tensor"))
