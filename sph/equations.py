@@ -228,8 +228,9 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
     p = the equation of state's pressure + a constant background pressure (the pair factors
     p_over_rho2, see state): it vanishes in the exact gradient, but keeps the pair forces
     repulsive, and rows sliding past each other stay a lattice (Adami, Hu & Adams 2013 use
-    one in their transport velocity, and warn of its zeroth-order error: the channel at
-    Re 100, quintic, 20 across, 0.064 % at 0.3 rho U^2, 0.16 % at 1, 3.7 % at 10).
+    one in their transport velocity, where its zeroth-order error does not reach the
+    momentum; here it does: the channel at Re 100, quintic, 20 across, t = 1 s, 0.051 % at
+    0.3 rho U^2, 0.16 % at 1, 3.7 % at 10; sph.kernels holds each kernel's default).
     Viscosity: sum_b m_b (mu_a + mu_b)/(rho_a rho_b) r_ab.grad_a W_ab/(r^2 + eta^2) v_ab
     (Morris, Fox & Zhu 1997, eq. 8), with mu = rho nu so the fluid has exactly nu.
     Wall velocity (``wall_model``): MIRROR uses the Adami mirror value stored in vel;
