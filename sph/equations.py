@@ -313,12 +313,13 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
             dwdr = norm * shape_derivative(kcode, q)
             smoothed = r * dwdr / (r2 + eta2)  # r_ab . grad W / (r^2 + eta^2)
             mb = mass[b]
-            second_moment -= mb * inv_rho[b] * smoothed * r2
+            moment_term = mb * inv_rho[b] * smoothed * r2
+            second_moment -= moment_term
             correction_a, correction_b = ca, correction[b]
             if tensor is not None and r2 > 0.0:  # r_hat . C r_hat instead (2D)
                 inv_r2 = 1.0 / r2
                 xx, xy, yy = rx * rx * inv_r2, rx * ry * inv_r2, ry * ry * inv_r2
-                weight = -mb * inv_rho[b] * smoothed * r2
+                weight = -moment_term
                 t0 += weight * xx * xx
                 t1 += weight * xx * xy
                 t2 += weight * xx * yy
