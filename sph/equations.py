@@ -9,10 +9,18 @@ of 2 or 3 floats, 0 = not periodic along that axis), so numba compiles one
 specialisation per dimension and the 2D one never touches a third column.
 Walls are described per wall particle: outward unit normal (from the fluid into
 the wall), distance behind the wall surface and the surface velocity.
+
+The loops take a few named bundles (namedtuples: Particles, Pairs, Walls, Smoothing,
+EquationOfState, Model, Rates) and, as model switches, optional arrays that are None
+where a term is off. Inside a ``prange`` loop, write only to arrays unpacked from a
+bundle beforehand, one name per line (``acc = rates.acc``): in a parallel loop numba
+0.68 drops writes made through the tuple itself (``rates.acc[a, 0] = ...``) and to
+arrays unpacked four or more at once (``a, b, c, d = t.a, t.b, t.c, t.d``).
 """
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 from numba import njit, prange
 
@@ -115,38 +123,80 @@ def density_from_pressure(p, rho0, c0, gamma, tait):
     return rho0 + p / (c0 * c0)
 
 
+# ---- what the loops take: a few named bundles (numba compiles one loop per bundle type) ----
+
+#: the kernel as the loops evaluate it: integer code (sph.kernels), h (m), the dimension's
+#: normalisation sigma, the support radius / h, and the period per axis (0 = bounded; the
+#: tuple's length is the dimension, so each dimension gets its own compiled loop)
+Smoothing = namedtuple("Smoothing", "code h sigma support periods")
+#: particle state, fluid first (indices < n_fluid), then walls; ``vel`` is the velocity the
+#: forces see; ``inv_rho`` and ``p_over_rho2`` come from the equation of state (see state)
+Particles = namedtuple("Particles", "pos vel mass rho p inv_rho p_over_rho2 n_fluid")
+#: the Verlet list in compressed rows: particle a's neighbours are
+#: neighbours[offsets[a]:offsets[a + 1]] (sph.neighbours)
+Pairs = namedtuple("Pairs", "offsets neighbours")
+#: per wall particle: unit normal from the fluid into the wall, distance behind the wall
+#: surface, the surface's velocity, its curvature (1/m, 0 = flat) and the axis along which
+#: a curved wall is flat; ``model`` is MIRROR, LINEAR or QUADRATIC (see wall_difference)
+Walls = namedtuple("Walls", "normal distance velocity curvature axis model")
+#: Tait or linear equation of state; the pressure gradient sees p + p_background
+EquationOfState = namedtuple("EquationOfState", "rho0 c0 gamma tait p_background")
+#: constants of the momentum and continuity terms: viscosity nu and its regularisation
+#: eta^2 (m^2), the body force per axis, Monaghan's alpha (with c0), the density
+#: diffusion's 2 delta h c0 and the smoothing correction's c (m^2; 0 = off)
+Model = namedtuple("Model", "nu eta2 force alpha c0 diffusion_scale smoothing_c")
+#: what a force pass writes per fluid particle: the acceleration, the Laplacian's second
+#: moment (for the next correction), the tensor form's fourth moments, nu L_h u (the
+#: smoothing correction's) and the density gradient (Antuono's); unused ones have one row
+Rates = namedtuple("Rates", "acc moment fourth viscous grad_rho")
+
+
 @njit(cache=True, inline="always")
-def state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2, p_background):
+def state(a, rho, p, inv_rho, p_over_rho2, eos):
     """Pressure from the equation of state and the per-particle factors of the pair loop;
     the pressure gradient sees p + p_background (see accelerations)."""
-    p[a] = pressure_from_density(rho[a], rho0, c0, gamma, tait)
+    p[a] = pressure_from_density(rho[a], eos.rho0, eos.c0, eos.gamma, eos.tait)
     inv_rho[a] = 1.0 / rho[a]
-    p_over_rho2[a] = (p[a] + p_background) * inv_rho[a] * inv_rho[a]
+    p_over_rho2[a] = (p[a] + eos.p_background) * inv_rho[a] * inv_rho[a]
 
 
 @njit(parallel=True, cache=True, fastmath=PAIR_MATH)
-def summation_density(pos, n_fluid, offsets, neighbours, mass, kcode, h, sigma, support,
-                      periods, rho0, c0, gamma, tait, rho, p, inv_rho, p_over_rho2,
-                      p_background):
-    """rho_a = sum_b m_b W_ab, self term included (Monaghan 1992), then the equation of state."""
-    norm = kernel_norm(sigma, h, periods)
+def summation_density(particles, pairs, smoothing):
+    """rho_a = sum_b m_b W_ab over the fluid, self term included (Monaghan 1992)."""
+    pos = particles.pos
+    mass = particles.mass
+    rho = particles.rho
+    offsets = pairs.offsets
+    neighbours = pairs.neighbours
+    code = smoothing.code
+    h = smoothing.h
+    support = smoothing.support
+    periods = smoothing.periods
+    norm = kernel_norm(smoothing.sigma, h, periods)
     inv_h = 1.0 / h
-    self_shape = shape(kcode, 0.0)
-    for a in prange(n_fluid):
+    self_shape = shape(code, 0.0)
+    for a in prange(particles.n_fluid):
         total = mass[a] * self_shape
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
             q = separation(pos, a, b, periods)[3] * inv_h
-            if not outside(kcode, q, support):
-                total += mass[b] * shape(kcode, q)
+            if not outside(code, q, support):
+                total += mass[b] * shape(code, q)
         rho[a] = norm * total
-        state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2, p_background)
 
 
 @njit(parallel=True, cache=True)
-def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, wall_velocity,
-                      wall_normal, kcode, h, sigma, support, periods, force, rho0, c0, gamma,
-                      tait, inv_rho, p_over_rho2, p_background):
+def equation_of_state(particles, eos):
+    rho = particles.rho
+    p = particles.p
+    inv_rho = particles.inv_rho
+    p_over_rho2 = particles.p_over_rho2
+    for a in prange(particles.n_fluid):
+        state(a, rho, p, inv_rho, p_over_rho2, eos)
+
+
+@njit(parallel=True, cache=True)
+def extrapolate_walls(particles, pairs, walls, smoothing, eos, force):
     """Wall pressure, density and mirrored velocity from the fluid (Adami et al. 2012, eqs 22, 27).
 
     p_w = (sum_f p_f W_wf + g_n sum_f rho_f (r_wf . n) W_wf) / sum_f W_wf with g_n = g . n
@@ -154,14 +204,28 @@ def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, w
     v_w = 2 u_wall - sum_f v_f W_wf / sum_f W_wf. Adami's head uses all of g, which
     assumes hydrostatic balance; a force along the wall is balanced by wall shear, not by
     a pressure gradient, and its head term made a sawtooth wall pressure that pushed the
-    rows sliding past the wall (channel at c0 = 0.1 v0: 14.5 % off; now 0.011 %, as at the
-    default c0).
+    rows sliding past the wall.
     """
-    norm = kernel_norm(sigma, h, periods)
+    pos = particles.pos
+    vel = particles.vel
+    rho = particles.rho
+    p = particles.p
+    inv_rho = particles.inv_rho
+    p_over_rho2 = particles.p_over_rho2
+    offsets = pairs.offsets
+    neighbours = pairs.neighbours
+    code = smoothing.code
+    h = smoothing.h
+    support = smoothing.support
+    periods = smoothing.periods
+    normal = walls.normal
+    surface = walls.velocity
+    n_fluid = particles.n_fluid
+    norm = kernel_norm(smoothing.sigma, h, periods)
     three = len(periods) == 3
-    for w in prange(n_fluid, n_total):
+    for w in prange(n_fluid, len(rho)):
         s = w - n_fluid
-        nx, ny, nz = wall_normal[s, 0], wall_normal[s, 1], third(wall_normal, s, periods)
+        nx, ny, nz = normal[s, 0], normal[s, 1], third(normal, s, periods)
         g_normal = force[0] * nx + force[1] * ny + force[-1] * nz  # nz = 0 in 2D
         weight = 0.0
         pressure = 0.0
@@ -173,9 +237,9 @@ def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, w
             f = neighbours[k]
             rx, ry, rz, r = separation(pos, w, f, periods)
             q = r / h
-            if outside(kcode, q, support):
+            if outside(code, q, support):
                 continue
-            wf = norm * shape(kcode, q)
+            wf = norm * shape(code, q)
             weight += wf
             pressure += p[f] * wf
             head += rho[f] * (rx * nx + ry * ny + rz * nz) * wf
@@ -184,21 +248,22 @@ def extrapolate_walls(pos, vel, rho, p, n_fluid, n_total, offsets, neighbours, w
             uz += third(vel, f, periods) * wf
         if weight > 0.0:
             p[w] = (pressure + g_normal * head) / weight
-            vel[w, 0] = 2.0 * wall_velocity[s, 0] - ux / weight
-            vel[w, 1] = 2.0 * wall_velocity[s, 1] - uy / weight
+            vel[w, 0] = 2.0 * surface[s, 0] - ux / weight
+            vel[w, 1] = 2.0 * surface[s, 1] - uy / weight
             if three:
-                vel[w, 2] = 2.0 * wall_velocity[s, 2] - uz / weight
+                vel[w, 2] = 2.0 * surface[s, 2] - uz / weight
         else:
             p[w] = 0.0
             for c in range(len(periods)):
-                vel[w, c] = wall_velocity[s, c]
-        rho[w] = density_from_pressure(p[w], rho0, c0, gamma, tait)
+                vel[w, c] = surface[s, c]
+        rho[w] = density_from_pressure(p[w], eos.rho0, eos.c0, eos.gamma, eos.tait)
         inv_rho[w] = 1.0 / rho[w]
-        p_over_rho2[w] = (p[w] + p_background) * inv_rho[w] * inv_rho[w]
+        p_over_rho2[w] = (p[w] + eos.p_background) * inv_rho[w] * inv_rho[w]
 
 
-MIRROR, LINEAR, QUADRATIC = 0, 1, 2  # wall velocity models, see accelerations
+MIRROR, LINEAR, QUADRATIC = 0, 1, 2  # wall velocity models, see wall_difference
 WALL_MODELS = {"adami": MIRROR, "morris": LINEAR, "quadratic": QUADRATIC}
+WALL_BETA_MAX = 1e3  # the lattice keeps d_a >= dx/2, so the exact extrapolation is never clamped
 
 
 @njit(cache=True, inline="always")
@@ -215,64 +280,135 @@ def quadratic_difference(du, g, depth_a, depth_b, curvature):
     return du + slope * depth_b - bend * depth_b * depth_b
 
 
+@njit(cache=True, inline="always")
+def depth_of_fluid(rx, ry, rz, w, walls, periods):
+    """(d_a, d_b): the distance of fluid particle a (at r_ab from wall particle b =
+    n_fluid + w) to b's wall surface, and b's own depth behind it. The surface is the
+    tangent plane at b, d_a = -n_b . r_ab - d_b, or, where b's wall is curved (curvature
+    k_b > 0, concave towards the fluid, flat along its axis), the circle or cylinder of
+    radius 1/k_b through b's foot point. d_a >= d_b / (WALL_BETA_MAX - 1)."""
+    nx, ny, nz = walls.normal[w, 0], walls.normal[w, 1], third(walls.normal, w, periods)
+    depth_b = walls.distance[w]
+    curvature = walls.curvature[w]
+    if curvature > 0.0:
+        radius = 1.0 / curvature
+        # a relative to the centre line: r_ab + (d_b + R) n_b, minus its axial part
+        cx = rx + (depth_b + radius) * nx
+        cy = ry + (depth_b + radius) * ny
+        cz = rz + (depth_b + radius) * nz
+        tx, ty, tz = walls.axis[w, 0], walls.axis[w, 1], third(walls.axis, w, periods)
+        along = cx * tx + cy * ty + cz * tz
+        cx -= along * tx
+        cy -= along * ty
+        cz -= along * tz
+        depth_a = radius - math.sqrt(cx * cx + cy * cy + cz * cz)
+    else:
+        depth_a = -(nx * rx + ny * ry + nz * rz) - depth_b
+    return max(depth_a, depth_b / (WALL_BETA_MAX - 1.0)), depth_b
+
+
+@njit(cache=True, inline="always")
+def wall_difference(ua, va, wa, rx, ry, rz, w, walls, force, inv_nu, periods):
+    """v_a - v_b that the viscous term sees for fluid particle a and wall particle b =
+    n_fluid + w, for the LINEAR and QUADRATIC models (MIRROR takes the Adami mirror
+    velocity stored in vel instead). LINEAR: (1 + d_b/d_a) (v_a - u_wall), the linear
+    extrapolation through the wall velocity at the wall surface (Morris, Fox & Zhu 1997,
+    sect. 3.2); QUADRATIC: the wall-normal quadratic of quadratic_difference."""
+    depth_a, depth_b = depth_of_fluid(rx, ry, rz, w, walls, periods)
+    dux = ua - walls.velocity[w, 0]
+    duy = va - walls.velocity[w, 1]
+    duz = wa - third(walls.velocity, w, periods)
+    if walls.model == LINEAR:
+        beta = 1.0 + depth_b / depth_a
+        return beta * dux, beta * duy, beta * duz
+    nx, ny, nz = walls.normal[w, 0], walls.normal[w, 1], third(walls.normal, w, periods)
+    curvature = walls.curvature[w]
+    normal_force = force[0] * nx + force[1] * ny + force[-1] * nz
+    gx = (force[0] - normal_force * nx) * inv_nu
+    gy = (force[1] - normal_force * ny) * inv_nu
+    gz = (force[-1] - normal_force * nz) * inv_nu
+    return (quadratic_difference(dux, gx, depth_a, depth_b, curvature),
+            quadratic_difference(duy, gy, depth_a, depth_b, curvature),
+            quadratic_difference(duz, gz, depth_a, depth_b, curvature))
+
+
+@njit(cache=True, inline="always")
+def directional_correction(tensor, a, xx, xy, yy):
+    """r_hat . C_a r_hat of the tensor Laplacian correction (2D)."""
+    return tensor[a, 0] * xx + 2.0 * tensor[a, 1] * xy + tensor[a, 2] * yy
+
+
+@njit(cache=True, inline="always")
+def monaghan_viscosity(vr, r2, h, alpha, c0, rho_a, rho_b):
+    """Pi_ab of Monaghan's artificial viscosity (Monaghan 1992; thesis eq. 1.45), for an
+    approaching pair (v_ab . r_ab < 0), 0 otherwise."""
+    if vr >= 0.0:
+        return 0.0
+    mu_ab = h * vr / (r2 + 0.01 * h * h)
+    return -alpha * c0 * mu_ab * 2.0 / (rho_a + rho_b)
+
+
 @njit(parallel=True, cache=True, fastmath=PAIR_MATH)
-def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighbours,
-                  wall_normal, wall_distance, wall_velocity, wall_curvature, wall_axis, kcode, h, sigma, support, periods,
-                  nu, eta2, force, alpha, c0, wall_model, beta_max, correction, moment,
-                  smoothing_c, viscous_prev, viscous_out, acc, rho, diffusion_scale, grad_rho,
-                  grad_rho_out, drho, tensor=None, fourth_out=None):
+def accelerations(particles, pairs, walls, smoothing, model, correction, rates, drho=None,
+                  tensor=None, viscous_prev=None, grad_rho_prev=None):
     """Pressure gradient, laminar viscosity, artificial viscosity and body force, and
-    (``drho`` not None) the continuity density's rate in the same pass.
+    (``drho`` not None) the continuity density's rate in the same pass. The optional
+    arrays are the model switches: None = off, in a separate compilation (numba prunes
+    the ``is None`` branches), so a loop without a term is the machine code without it.
 
     Pressure: -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab (thesis eq. 1.36), with
     p = the equation of state's pressure + a constant background pressure (the pair factors
     p_over_rho2, see state): it vanishes in the exact gradient, but keeps the pair forces
-    repulsive, and rows sliding past each other stay a lattice (Adami, Hu & Adams 2013 use
-    one in their transport velocity, where its zeroth-order error does not reach the
-    momentum; here it does: the channel at Re 100, quintic, 20 across, t = 1 s, 0.051 % at
-    0.3 rho U^2, 0.16 % at 1, 3.7 % at 10; sph.kernels holds each kernel's default).
+    repulsive, so rows sliding past each other stay a lattice.
     Viscosity: sum_b m_b (mu_a + mu_b)/(rho_a rho_b) r_ab.grad_a W_ab/(r^2 + eta^2) v_ab
-    (Morris, Fox & Zhu 1997, eq. 8), with mu = rho nu so the fluid has exactly nu.
-    Wall velocity (``wall_model``): MIRROR uses the Adami mirror value stored in vel;
-    LINEAR: v_ab = (1 + d_b/d_a) (v_a - u_wall), the linear extrapolation through the wall
-    velocity at the wall surface (Morris 1997, sect. 3.2); QUADRATIC adds the wall-normal
-    curvature that the momentum balance prescribes at a no-slip wall (see
-    quadratic_difference). d_a is the
-    distance of a to b's wall surface: the tangent plane at b, d_a = -n_b . r_ab - d_b, or,
-    where b's wall is curved (curvature k_b > 0, concave towards the fluid, flat along
-    ``wall_axis``), the circle or cylinder of radius 1/k_b through b's foot point; d_a is
-    kept >= d_b / (beta_max - 1).
-    Artificial viscosity: Monaghan 1992, thesis eq. 1.45.
+    (Morris, Fox & Zhu 1997, eq. 8), with mu = rho nu so the fluid has exactly nu; for a
+    wall neighbour v_ab is the wall model's (wall_difference).
     Laplacian correction: the viscous pair term is scaled by (c_a + c_b)/2 (c_a for a wall
-    neighbour), where c = 1 / moment and moment_a = sum_b V_b (-r dW/dr) r^2/(r^2+eta^2) / dim
-    equals 1 for an exact quadrature of the kernel (the trace of the Laplacian
-    renormalisation of Fatehi & Manzari 2011). ``moment`` is written for the next step;
-    an all-ones ``correction`` switches the correction off.
-    Tensor form (2D, ``tensor`` not None): the pair term is scaled by the mean of
-    r_hat . C r_hat over a and b (that of a for a wall neighbour), with C_a the symmetric
-    2 x 2 matrix that makes sum_b V_b (-r dW/dr)/(r^2+eta^2) (r_hat . C_a r_hat) r_ab r_ab
-    the identity (sph.equations.tensor_correction, from the fourth moments this pass
-    writes to ``fourth_out``), so the operator is exact for every quadratic field, not only
-    in the trace: rows sliding past each other (a sheared lattice, 0.5 spacing per row)
-    leave the trace near 1 but weaken d2u/dy2 by 0.55 % (quintic), which made the channel
-    at Re 100 0.27 % fast at every resolution.
-    Smoothing correction (``smoothing_c`` = c > 0, fluid pairs only): the kernel Laplacian
-    L_h has the symbol -k^2 (1 - c k^2 + O(h^4)), so L = L_h - c L_h^2 to fourth order
-    (the modified-equation / Richardson argument); the viscous acceleration gets
-    -c L_h(f) with f = nu L_h u of the previous force pass (``viscous_prev``, one step
-    old), and this pass's nu L_h u is written to ``viscous_out``. ``viscous_prev`` None
-    switches it off in a separate compilation (numba prunes the ``is None`` branches), so
-    the uncorrected loop is the same machine code as without the correction.
+    neighbour), where c = ``correction`` and moment_a = sum_b V_b (-r dW/dr) r^2/(r^2+eta^2)
+    / dim, written to rates.moment, is 1 for an exact quadrature of the kernel (the trace of
+    the Laplacian renormalisation of Fatehi & Manzari 2011); all ones switch it off.
+    Tensor form (2D, ``tensor``): c_a is r_hat . C_a r_hat, with C_a the symmetric 2 x 2
+    matrix that makes sum_b V_b (-r dW/dr)/(r^2+eta^2) (r_hat . C_a r_hat) r_ab r_ab the
+    identity (tensor_correction, from the fourth moments written to rates.fourth), so the
+    operator is exact for every quadratic field, not only in the trace.
+    Smoothing correction (``viscous_prev``, fluid pairs only): the kernel Laplacian L_h has
+    the symbol -k^2 (1 - c k^2 + O(h^4)), so L = L_h - c L_h^2 to fourth order; the viscous
+    acceleration gets -c L_h(f) with f = nu L_h u of an earlier pass (``viscous_prev``), and
+    this pass's nu L_h u goes to rates.viscous.
     Continuity (``drho``): drho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab (Monaghan 1992),
     a wall neighbour moving with its wall surface (Adami et al. 2012), plus
-    ``diffusion_scale`` (= 2 delta h c0) x sum_b V_b (rho_a - rho_b) r_ab . grad_a W_ab / r^2
-    over fluid neighbours (Molteni & Colagrossi 2009, eq. 9); with ``grad_rho`` (not None)
-    the density difference is Antuono et al. 2010's (CPC 181, eq. 5), rho_a - rho_b -
+    model.diffusion_scale (= 2 delta h c0) x sum_b V_b (rho_a - rho_b) r_ab . grad_a W_ab / r^2
+    over fluid neighbours (Molteni & Colagrossi 2009, eq. 9); with ``grad_rho_prev`` the
+    density difference is Antuono et al. 2010's (CPC 181, eq. 5), rho_a - rho_b -
     (g_a + g_b) . r_ab / 2, zero for a linear density field, g = sum_b V_b (rho_b - rho_a)
-    grad_a W_ab (fluid neighbours) from the previous pass; this pass's g goes to
-    ``grad_rho_out``. ``rho`` is the density the pressure came from.
+    grad_a W_ab (fluid neighbours) of an earlier pass; this pass's g goes to rates.grad_rho.
     """
-    norm = kernel_norm(sigma, h, periods) / h
+    pos = particles.pos
+    vel = particles.vel
+    mass = particles.mass
+    rho = particles.rho
+    inv_rho = particles.inv_rho
+    p_over_rho2 = particles.p_over_rho2
+    n_fluid = particles.n_fluid
+    offsets = pairs.offsets
+    neighbours = pairs.neighbours
+    code = smoothing.code
+    h = smoothing.h
+    support = smoothing.support
+    periods = smoothing.periods
+    nu = model.nu
+    eta2 = model.eta2
+    force = model.force
+    alpha = model.alpha
+    c0 = model.c0
+    diffusion_scale = model.diffusion_scale
+    smoothing_c = model.smoothing_c
+    acc = rates.acc
+    moment = rates.moment
+    fourth_out = rates.fourth
+    viscous_out = rates.viscous
+    grad_rho_out = rates.grad_rho
+    norm = kernel_norm(smoothing.sigma, h, periods) / h
     inv_h = 1.0 / h
     inv_nu = 1.0 / nu
     three = len(periods) == 3
@@ -308,9 +444,9 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
             rx, ry, rz, r = separation(pos, a, b, periods)
             r2 = r * r
             q = r * inv_h
-            if outside(kcode, q, support) or (b >= n_fluid and q >= support):
+            if outside(code, q, support) or (b >= n_fluid and q >= support):
                 continue  # (the wall term's geometry is costly: always skipped where W' = 0)
-            dwdr = norm * shape_derivative(kcode, q)
+            dwdr = norm * shape_derivative(code, q)
             smoothed = r * dwdr / (r2 + eta2)  # r_ab . grad W / (r^2 + eta^2)
             mb = mass[b]
             moment_term = mb * inv_rho[b] * smoothed * r2
@@ -325,10 +461,9 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
                 t2 += weight * xx * yy
                 t3 += weight * xy * yy
                 t4 += weight * yy * yy
-                correction_a = tensor[a, 0] * xx + 2.0 * tensor[a, 1] * xy + tensor[a, 2] * yy
+                correction_a = directional_correction(tensor, a, xx, xy, yy)
                 if b < n_fluid:
-                    correction_b = (tensor[b, 0] * xx + 2.0 * tensor[b, 1] * xy
-                                    + tensor[b, 2] * yy)
+                    correction_b = directional_correction(tensor, b, xx, xy, yy)
             if b < n_fluid:
                 scale = 0.5 * (correction_a + correction_b)
                 vx = ua - vel[b, 0]
@@ -336,44 +471,13 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
                 vz = wa - third(vel, b, periods)
             else:
                 scale = correction_a
-                w = b - n_fluid
-                if wall_model == MIRROR:
+                if walls.model == MIRROR:
                     vx = ua - vel[b, 0]
                     vy = va - vel[b, 1]
                     vz = wa - third(vel, b, periods)
                 else:
-                    nx, ny, nz = wall_normal[w, 0], wall_normal[w, 1], third(wall_normal, w, periods)
-                    depth_b = wall_distance[w]
-                    curvature = wall_curvature[w]
-                    if curvature > 0.0:
-                        radius = 1.0 / curvature
-                        # a relative to the centre line: r_ab + (d_b + R) n_b, minus its axial part
-                        cx = rx + (depth_b + radius) * nx
-                        cy = ry + (depth_b + radius) * ny
-                        cz = rz + (depth_b + radius) * nz
-                        tx, ty, tz = wall_axis[w, 0], wall_axis[w, 1], third(wall_axis, w, periods)
-                        along = cx * tx + cy * ty + cz * tz
-                        cx -= along * tx
-                        cy -= along * ty
-                        cz -= along * tz
-                        depth_a = radius - math.sqrt(cx * cx + cy * cy + cz * cz)
-                    else:
-                        depth_a = -(nx * rx + ny * ry + nz * rz) - depth_b
-                    depth_a = max(depth_a, depth_b / (beta_max - 1.0))
-                    dux = ua - wall_velocity[w, 0]
-                    duy = va - wall_velocity[w, 1]
-                    duz = wa - third(wall_velocity, w, periods)
-                    if wall_model == LINEAR:
-                        beta = 1.0 + depth_b / depth_a
-                        vx, vy, vz = beta * dux, beta * duy, beta * duz
-                    else:
-                        normal_force = force[0] * nx + force[1] * ny + force[-1] * nz
-                        gx = (force[0] - normal_force * nx) * inv_nu
-                        gy = (force[1] - normal_force * ny) * inv_nu
-                        gz = (force[-1] - normal_force * nz) * inv_nu
-                        vx = quadratic_difference(dux, gx, depth_a, depth_b, curvature)
-                        vy = quadratic_difference(duy, gy, depth_a, depth_b, curvature)
-                        vz = quadratic_difference(duz, gz, depth_a, depth_b, curvature)
+                    vx, vy, vz = wall_difference(ua, va, wa, rx, ry, rz, b - n_fluid, walls,
+                                                 force, inv_nu, periods)
             inv_r = inverse_or_zero(r)
             if drho is not None:
                 dw = dwdr * inv_r
@@ -382,21 +486,21 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
                                        + (wa - third(vel, b, periods)) * rz)
                     if diffusion_scale > 0.0:
                         difference = rho[a] - rho[b]
-                        if grad_rho is not None:
+                        if grad_rho_prev is not None:
                             gb = mb * inv_rho[b] * dw * difference
                             g0 -= gb * rx
                             g1 -= gb * ry
                             g2 -= gb * rz
-                            difference -= 0.5 * ((grad_rho[a, 0] + grad_rho[b, 0]) * rx
-                                                 + (grad_rho[a, 1] + grad_rho[b, 1]) * ry
-                                                 + (third(grad_rho, a, periods)
-                                                    + third(grad_rho, b, periods)) * rz)
+                            difference -= 0.5 * ((grad_rho_prev[a, 0] + grad_rho_prev[b, 0]) * rx
+                                                 + (grad_rho_prev[a, 1] + grad_rho_prev[b, 1]) * ry
+                                                 + (third(grad_rho_prev, a, periods)
+                                                    + third(grad_rho_prev, b, periods)) * rz)
                         diffusion += mb * inv_rho[b] * difference * dw
                 else:
                     w = b - n_fluid
-                    rate += mb * dw * ((ua - wall_velocity[w, 0]) * rx
-                                       + (va - wall_velocity[w, 1]) * ry
-                                       + (wa - third(wall_velocity, w, periods)) * rz)
+                    rate += mb * dw * ((ua - walls.velocity[w, 0]) * rx
+                                       + (va - walls.velocity[w, 1]) * ry
+                                       + (wa - third(walls.velocity, w, periods)) * rz)
             pressure = -mb * (pa + p_over_rho2[b]) * dwdr * inv_r
             viscous = mb * scale * nu * (inv_rho_a + inv_rho[b]) * smoothed
             ax += pressure * rx + viscous * vx
@@ -412,14 +516,12 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
                 sy += operator * (fa1 - viscous_prev[b, 1])
                 sz += operator * (fa2 - third(viscous_prev, b, periods))
             if alpha > 0.0:
-                vr = vx * rx + vy * ry + vz * rz
-                if vr < 0.0:
-                    mu_ab = h * vr / (r2 + 0.01 * h * h)
-                    pi_ab = -alpha * c0 * mu_ab * 2.0 / (1.0 / inv_rho_a + 1.0 / inv_rho[b])
-                    f = -mb * pi_ab * dwdr * inv_r
-                    ax += f * rx
-                    ay += f * ry
-                    az += f * rz
+                pi_ab = monaghan_viscosity(vx * rx + vy * ry + vz * rz, r2, h, alpha, c0,
+                                           1.0 / inv_rho_a, 1.0 / inv_rho[b])
+                f = -mb * pi_ab * dwdr * inv_r
+                ax += f * rx
+                ay += f * ry
+                az += f * rz
         acc[a, 0] = force[0] + ax
         acc[a, 1] = force[1] + ay
         if three:
@@ -442,7 +544,7 @@ def accelerations(pos, vel, inv_rho, p_over_rho2, mass, n_fluid, offsets, neighb
             fourth_out[a, 4] = t4
         if drho is not None:
             drho[a] = rate + diffusion_scale * diffusion
-            if grad_rho is not None:
+            if grad_rho_prev is not None:
                 grad_rho_out[a, 0] = g0
                 grad_rho_out[a, 1] = g1
                 if three:
@@ -462,8 +564,7 @@ def tensor_correction(fourth, n_fluid, tensor):
     writes: [[T0, 2 T1, T2], [T1, 2 T2, T3], [T2, 2 T3, T4]] C = (1, 0, 1) by Cramer's
     rule; the isotropic 2 / (T0 + 2 T2 + T4) (the trace correction) where it is singular."""
     for a in prange(n_fluid):
-        t0, t1, t2, t3, t4 = (fourth[a, 0], fourth[a, 1], fourth[a, 2], fourth[a, 3],
-                              fourth[a, 4])
+        t0, t1, t2, t3, t4 = (fourth[a, 0], fourth[a, 1], fourth[a, 2], fourth[a, 3], fourth[a, 4])
         det = _det3(t0, 2.0 * t1, t2, t1, 2.0 * t2, t3, t2, 2.0 * t3, t4)
         trace = t0 + 2.0 * t2 + t4
         if trace > 0.0 and abs(det) > 1e-6 * trace * trace * trace:
@@ -475,13 +576,6 @@ def tensor_correction(fourth, n_fluid, tensor):
             tensor[a, 0] = c
             tensor[a, 1] = 0.0
             tensor[a, 2] = c
-
-
-@njit(parallel=True, cache=True)
-def equation_of_state(rho, n_fluid, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2,
-                      p_background):
-    for a in prange(n_fluid):
-        state(a, rho, rho0, c0, gamma, tait, p, inv_rho, p_over_rho2, p_background)
 
 
 @njit(cache=True)

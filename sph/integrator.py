@@ -10,9 +10,6 @@ from numba import njit
 
 from . import equations, neighbours, regularisation
 
-WALL_BETA_MAX = 1e3  # the lattice keeps d_a >= dx/2, so the exact extrapolation is never clamped
-
-
 #: wall layers at every kernel's default h/dx, where the default dt_factors were measured
 REFERENCE_WALL_LAYERS = 3
 
@@ -131,38 +128,49 @@ class System:
     def _common(self):
         return (self.kcode, self.h, self.sigma, self.support, self.periods)
 
+    # the bundles the numba loops take (sph.equations); the arrays are shared, not copied
+    def smoothing(self) -> equations.Smoothing:
+        return equations.Smoothing(self.kcode, self.h, self.sigma, self.support, self.periods)
+
+    def particles(self) -> equations.Particles:
+        return equations.Particles(self.pos, self.vforce, self.mass, self.rho, self.p,
+                                   self.inv_rho, self.p_over_rho2, self.n_fluid)
+
+    def pairs(self) -> equations.Pairs:
+        return equations.Pairs(self.nlist.offsets, self.nlist.neighbours)
+
+    def walls(self) -> equations.Walls:
+        return equations.Walls(self.wall_normal, self.wall_distance, self.wall_velocity,
+                               self.wall_curvature, self.wall_axis, self.wall_model)
+
+    def eos(self) -> equations.EquationOfState:
+        return equations.EquationOfState(self.rho0, self.c0, self.gamma, self.tait,
+                                         self.p_background)
+
+    def model(self) -> equations.Model:
+        return equations.Model(self.nu, self.eta2, self.force, self.alpha, self.c0,
+                               2.0 * self.delta * self.h * self.c0, self.smoothing_c)
+
     def compute_forces(self):
         """Density (summation), pressure, wall extrapolation and accelerations at the current
         positions and the force velocity ``vforce``."""
-        nl = self.nlist
-        eos = (self.rho0, self.c0, self.gamma, self.tait)
+        particles, pairs, smoothing, eos = self.particles(), self.pairs(), self.smoothing(), self.eos()
         if self.summation:
-            equations.summation_density(self.pos, self.n_fluid, nl.offsets, nl.neighbours,
-                                        self.mass, *self._common(), *eos, self.rho, self.p,
-                                        self.inv_rho, self.p_over_rho2, self.p_background)
+            equations.summation_density(particles, pairs, smoothing)
             self.calls["summation_density"] += 1
-        else:
-            equations.equation_of_state(self.rho, self.n_fluid, *eos, self.p, self.inv_rho,
-                                        self.p_over_rho2, self.p_background)
+        equations.equation_of_state(particles, eos)
+        walls = self.walls()
         if self.n_total > self.n_fluid:
-            equations.extrapolate_walls(self.pos, self.vforce, self.rho, self.p, self.n_fluid,
-                                        self.n_total, nl.offsets, nl.neighbours,
-                                        self.wall_velocity, self.wall_normal, *self._common(),
-                                        self.force, *eos, self.inv_rho, self.p_over_rho2,
-                                        self.p_background)
+            equations.extrapolate_walls(particles, pairs, walls, smoothing, eos, self.force)
             self.calls["extrapolate_walls"] += 1
-        equations.accelerations(self.pos, self.vforce, self.inv_rho, self.p_over_rho2,
-                                self.mass, self.n_fluid, nl.offsets, nl.neighbours,
-                                self.wall_normal, self.wall_distance, self.wall_velocity,
-                                self.wall_curvature, self.wall_axis, *self._common(), self.nu, self.eta2, self.force, self.alpha,
-                                self.c0, self.wall_model, WALL_BETA_MAX, self.correction,
-                                self.moment, self.smoothing_c,
-                                self.viscous if self.smoothing_c > 0.0 else None,
-                                self.viscous_next, self.acc, self.rho,
-                                2.0 * self.delta * self.h * self.c0,
-                                self.grad_rho if self.antuono else None, self.grad_rho_next,
-                                None if self.summation else self.drho,
-                                self.tensor if self.tensor_corrected else None, self.fourth)
+        rates = equations.Rates(self.acc, self.moment, self.fourth, self.viscous_next,
+                                self.grad_rho_next)
+        equations.accelerations(
+            particles, pairs, walls, smoothing, self.model(), self.correction, rates,
+            drho=None if self.summation else self.drho,
+            tensor=self.tensor if self.tensor_corrected else None,
+            viscous_prev=self.viscous if self.smoothing_c > 0.0 else None,
+            grad_rho_prev=self.grad_rho if self.antuono else None)
         self.calls["accelerations"] += 1
         if not self.summation:
             self.calls["continuity_rate"] += 1  # fused into the acceleration pass
@@ -206,9 +214,7 @@ class System:
         if not self.summation:
             self.rho[:n] = rho_n + 0.5 * dt * (self.drho_previous + self.drho[:n])
             self.drho_previous[:] = self.drho[:n]
-            equations.equation_of_state(self.rho, n, self.rho0, self.c0, self.gamma, self.tait,
-                                        self.p, self.inv_rho, self.p_over_rho2,
-                                        self.p_background)
+            equations.equation_of_state(self.particles(), self.eos())
         equations.kick(self.vel, self.acc, n, 0.5 * dt)
 
     def shifts_at(self, step: int) -> bool:

@@ -285,12 +285,8 @@ def _consistent_masses(system: System) -> tuple[int, float]:
     density. Returns the iterations used and the largest relative change of a mass."""
     n = system.n_fluid
     original = system.mass[:n].copy()
-    nl = system.nlist
     for iteration in range(1, MASS_ITERATIONS + 1):
-        equations.summation_density(system.pos, n, nl.offsets, nl.neighbours, system.mass,
-                                    *system._common(), system.rho0, system.c0, system.gamma,
-                                    system.tait, system.rho, system.p, system.inv_rho,
-                                    system.p_over_rho2, system.p_background)
+        equations.summation_density(system.particles(), system.pairs(), system.smoothing())
         ratio = system.rho0 / system.rho[:n]
         if np.abs(ratio - 1).max() < MASS_TOLERANCE:
             break
