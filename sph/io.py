@@ -3,8 +3,11 @@ from __future__ import annotations
 
 import contextlib
 import datetime
+import glob
 import os
 import signal
+import socket
+import stat
 import tempfile
 import threading
 from pathlib import Path
@@ -106,23 +109,102 @@ def to_dataset(records, snapshots, scene, params, derived) -> xr.Dataset:
     return ds
 
 
+#: kernel file systems: nothing written there is a file, and as root some even take a
+#: new one (a tmpfs under /sys/fs/cgroup did here), so they are refused by path
+KERNEL_FILE_SYSTEMS = (Path("/proc"), Path("/sys"))
+#: how much of the target's name a temporary's name keeps (file names end at 255 bytes)
+NAME_KEPT = 100
+#: status of a file while it is written; the real one is set last (write_dataset)
+WRITING = "incomplete (being written)"
+
+
 def check_output_path(path) -> Path:
-    """Refuse (ParameterError naming --out) an output path that cannot be written,
-    before any work: a directory, a parent that is a file, or a folder that is not
-    writable. Creates nothing (write_dataset creates missing parent folders)."""
+    """Refuse (ParameterError naming --out), before any work, an output path that is
+    not a regular file or a new name (a directory, device, FIFO or socket), lies in /proc
+    or /sys, or whose folder does not take a new file: a temporary file is created there,
+    written and removed (in the nearest folder of the path that exists: write_dataset
+    creates the missing ones, a refused case leaves none)."""
     path = Path(path)
-    if path.is_dir():
-        raise ParameterError("--out", str(path), "a file path (this is a directory)")
-    parent = path.parent.absolute()
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir():
-        raise ParameterError("--out", str(path), f"a path whose folders can be created "
-                             f"({parent} is not a directory)")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ParameterError("--out", str(path), f"a path in a writable folder ({parent} is "
-                             "not writable)")
+
+    def refuse(allowed):
+        return ParameterError("--out", str(path), allowed)
+
+    try:
+        mode = path.stat().st_mode  # follows a symbolic link to what it names
+    except (FileNotFoundError, NotADirectoryError):
+        mode = None
+    except OSError as error:
+        raise refuse(f"a usable file path ({error.strerror})") from None
+    if mode is not None and stat.S_ISDIR(mode):
+        raise refuse("a file path (this is a directory)")
+    if mode is not None and not stat.S_ISREG(mode):
+        raise refuse(f"a regular file or a path that does not exist yet (this is a "
+                     f"{_file_kind(mode)})")
+    folder = path.absolute().parent
+    while not folder.exists():
+        folder = folder.parent
+    if not folder.is_dir():
+        raise refuse(f"a path whose folders can be created ({folder} is not a directory)")
+    real = folder.resolve()
+    for system in KERNEL_FILE_SYSTEMS:
+        if real == system or system in real.parents:
+            raise refuse(f"a path outside {' and '.join(map(str, KERNEL_FILE_SYSTEMS))} "
+                         f"({real} is on a kernel file system, not a place for files)")
+    try:
+        with _signals_held():
+            handle, probe = _temporary(path, folder)
+            try:
+                os.write(handle, b"\0")
+            finally:
+                os.close(handle)
+                os.unlink(probe)
+    except OSError as error:
+        raise refuse(f"a path in a folder that takes new files ({folder}: "
+                     f"{error.strerror})") from None
     return path
+
+
+def _file_kind(mode: int) -> str:
+    for test, kind in ((stat.S_ISCHR, "character device"), (stat.S_ISBLK, "block device"),
+                       (stat.S_ISFIFO, "FIFO"), (stat.S_ISSOCK, "socket")):
+        if test(mode):
+            return kind
+    return "special file"
+
+
+def _temporary_prefix(path: Path) -> str:
+    return f".{path.name[:NAME_KEPT]}."
+
+
+def _temporary(path: Path, folder: Path) -> tuple[int, str]:
+    """A new temporary file for ``path`` in ``folder``: hidden, ending in .tmp (so no
+    ``*.nc`` pattern or target matches it) and naming its writer, pid@host, so that a
+    later write can tell a stale one (write_dataset removes those)."""
+    owner = f"{os.getpid()}@{socket.gethostname()}."
+    return tempfile.mkstemp(prefix=_temporary_prefix(path) + owner, suffix=".tmp", dir=folder)
+
+
+def _remove_stale_temporaries(path: Path) -> None:
+    """Remove the temporaries of ``path`` that no running process on this host writes:
+    those a SIGKILL, a power cut or a lost node left (one target is never written from
+    two hosts at once: Snakemake locks its outputs)."""
+    prefix, host = _temporary_prefix(path), socket.gethostname()
+    for candidate in path.parent.glob(glob.escape(prefix) + "*.tmp"):
+        owner = candidate.name[len(prefix):].rsplit(".", 2)[0]  # pid@host.XXXXXXXX.tmp
+        pid, _, where = owner.partition("@")
+        if where == host and pid.isdigit() and _running(int(pid)):
+            continue
+        candidate.unlink(missing_ok=True)
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
 
 
 def write_dataset(ds: xr.Dataset, path) -> Path:
@@ -131,18 +213,28 @@ def write_dataset(ds: xr.Dataset, path) -> Path:
     Whatever interrupts it (an error, or a SIGTERM/SIGINT whose handler raises),
     ``path`` keeps its previous content and no temporary file is left: the steps
     that create, rename and remove the temporary file run with those signals held
-    back until they are done. The file gets the mode the umask gives (mkstemp's is 0600).
+    back until they are done. A SIGKILL can leave the temporary file; its name
+    matches no case, its ``status`` reads "incomplete" (the real one is written last)
+    and the next write to ``path`` removes it. The file gets the mode the umask gives
+    (mkstemp's is 0600).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    _remove_stale_temporaries(path)
     encoding = {name: {"zlib": True, "complevel": 4} for name in ds.data_vars}
+    status = ds.attrs.get("status")
     temporary = None
     try:
         with _signals_held():
-            handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp",
-                                                 dir=path.parent)
+            handle, temporary = _temporary(path, path.parent)
             os.close(handle)
-        ds.to_netcdf(temporary, engine="netcdf4", encoding=encoding)
+        staged = ds if status is None else ds.assign_attrs(status=WRITING)
+        staged.to_netcdf(temporary, engine="netcdf4", encoding=encoding)
+        if status is not None:
+            import netCDF4
+
+            with netCDF4.Dataset(temporary, "a") as written:
+                written.setncattr("status", status)
         os.chmod(temporary, 0o666 & ~_umask())
         with _signals_held():
             os.replace(temporary, path)

@@ -2,6 +2,7 @@
 codes: an interrupted run leaves the previous result and no temporary file behind."""
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -129,23 +130,77 @@ def test_result_file_gets_the_mode_the_umask_gives(tmp_path):
     assert out.stat().st_mode & 0o777 == 0o644
 
 
+def _fifo(tmp):
+    os.mkfifo(tmp / "fifo")
+    return tmp / "fifo"
+
+
+def _socket(tmp):
+    server = socket.socket(socket.AF_UNIX)
+    server.bind(str(tmp / "sock"))  # the file stays after the socket is closed
+    server.close()
+    return tmp / "sock"
+
+
+# unusable for root too (CI runs the tests as root): none of them may become a case file
 @pytest.mark.parametrize("where,hint", [
     (lambda tmp: tmp, "this is a directory"),
     (lambda tmp: tmp / "file" / "case.nc", "is not a directory"),
-    (lambda tmp: tmp / "locked" / "deeper" / "case.nc", "not writable"),
-])
+    (lambda tmp: Path("/dev/null"), "this is a character device"),
+    (lambda tmp: Path("/dev/full"), "this is a character device"),
+    (_fifo, "this is a FIFO"),
+    (_socket, "this is a socket"),
+    (lambda tmp: Path("/proc/x.nc"), "outside /proc and /sys"),
+    (lambda tmp: Path("/sys/x.nc"), "outside /proc and /sys"),
+    (lambda tmp: Path("/sys/fs/cgroup/x.nc"), "outside /proc and /sys"),  # a tmpfs on some hosts
+    (lambda tmp: Path("/proc/self/status"), "outside /proc and /sys"),  # a regular file
+    (lambda tmp: tmp / ("x" * 300 + ".nc"), "File name too long"),
+], ids=["directory", "under a file", "dev-null", "dev-full", "fifo", "socket", "proc", "sys",
+        "cgroup", "proc-file", "long name"])
 def test_unusable_output_path_is_refused_before_the_run(tmp_path, where, hint):
     (tmp_path / "file").write_text("a file, not a folder")
-    (tmp_path / "locked").mkdir(mode=0o500)
-    if os.geteuid() == 0 and hint == "not writable":
-        pytest.skip("root writes anywhere")
-    start_time = time.monotonic()
-    result = cli("run", "--out", str(where(tmp_path)), "--set", "t_end=100")  # a long case
+    out = where(tmp_path)
+    kind = os.stat(out).st_mode & 0o170000 if os.path.exists(out) else None
+    before = sorted(tmp_path.iterdir())
+    result = cli("run", "--out", str(out), "--set", "t_end=100")  # a long case
     assert result.returncode == 2, result.stderr
-    assert "parameter '--out'" in result.stderr and hint in result.stderr
+    assert "parameter '--out'" in result.stderr and hint in result.stderr, result.stderr
     assert "[sph] poiseuille" not in result.stderr  # refused before planning
-    assert time.monotonic() - start_time < 60
-    assert not (tmp_path / "locked" / "deeper").exists()
+    assert sorted(tmp_path.iterdir()) == before  # nothing created, nothing replaced
+    if kind is not None:
+        assert out.stat().st_mode & 0o170000 == kind
+
+
+def test_an_output_folder_that_takes_no_data_is_refused_before_the_run(tmp_path):
+    """The probe writes a byte: with a file-size limit of 0 (it binds root too) a file can
+    be created but not written, which only the probe finds before the run."""
+    out = tmp_path / "case.nc"
+    limit = "import resource; resource.setrlimit(resource.RLIMIT_FSIZE, (0, 0))"
+    result = subprocess.run([sys.executable, "-c", f"{limit}\nfrom sph.cli import main; "
+                             "raise SystemExit(main())", "run", "--out", str(out),
+                             "--set", "t_end=100"], capture_output=True, text=True, env=env(),
+                            timeout=120)
+    assert result.returncode == 2, result.stderr
+    assert "parameter '--out'" in result.stderr and "File too large" in result.stderr
+    assert "[sph] poiseuille" not in result.stderr
+    assert list(tmp_path.iterdir()) == []  # the probe is gone
+
+
+def test_the_probe_refuses_a_folder_that_refuses_new_files(tmp_path, monkeypatch):
+    import errno
+    import tempfile
+
+    from sph import io
+    from sph.params import ParameterError
+
+    def read_only(*args, **kwargs):
+        raise OSError(errno.EROFS, os.strerror(errno.EROFS))
+
+    monkeypatch.setattr(tempfile, "mkstemp", read_only)
+    with pytest.raises(ParameterError) as caught:
+        io.check_output_path(tmp_path / "sub" / "case.nc")
+    assert caught.value.name == "--out" and "Read-only file system" in str(caught.value)
+    assert str(tmp_path) in str(caught.value)  # the nearest folder that exists
 
 
 def test_missing_and_broken_params_files_are_exit_2(tmp_path):

@@ -1,0 +1,102 @@
+"""Nothing silently accepted (issue #18): each refusal a ParameterError, exit 2, no file."""
+import os
+import signal
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import sph
+from sph import io, study
+from sph.params import ParameterError
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = ["particles_across=8", "length_ratio=0", "t_end=0.02", "output_interval=0.01"]
+SLOW_WRITE = """
+import sys, time
+import netCDF4
+original = netCDF4.Dataset.createVariable
+def slow(self, *args, **kwargs):
+    print("[test] writing a variable", file=sys.stderr, flush=True)
+    time.sleep(0.3)
+    return original(self, *args, **kwargs)
+netCDF4.Dataset.createVariable = slow
+from sph.cli import main
+sys.exit(main())
+"""
+
+
+def env():
+    return dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]))
+
+
+def cli(*args):
+    return subprocess.run([sys.executable, "-m", "sph", *args], capture_output=True, text=True,
+                          env=env(), timeout=300)
+
+
+def refused(params):
+    with pytest.raises(ParameterError) as caught:
+        sph.plan(params)
+    return caught.value
+
+
+# --------------------------------------------------------------------------- temporaries
+def test_a_killed_write_leaves_no_result_and_the_next_write_removes_it(tmp_path):
+    out = tmp_path / "case.nc"
+    process = subprocess.Popen([sys.executable, "-c", SLOW_WRITE, "run", "--quiet", "--out",
+                                str(out), "--set", *TINY], stderr=subprocess.PIPE, text=True,
+                               env=env())
+    seen = 0
+    for line in process.stderr:
+        seen += "[test] writing a variable" in line
+        if seen == 2:  # the temporary file is half written
+            break
+    process.send_signal(signal.SIGKILL)
+    process.communicate(timeout=60)
+    left = list(tmp_path.iterdir())
+    assert len(left) == 1 and not left[0].match("*.nc") and left[0].name.endswith(".tmp")
+    with xr.open_dataset(left[0], engine="netcdf4") as ds:  # readable HDF5, but no result
+        assert ds.attrs["status"] == io.WRITING
+    result = cli("run", "--quiet", "--out", str(out), "--set", *TINY)
+    assert result.returncode == 0, result.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["case.nc"]
+    with xr.open_dataset(out, engine="netcdf4") as ds:
+        assert ds.attrs["status"] == "completed"
+
+
+def test_a_write_removes_stale_temporaries_of_its_target_only(tmp_path):
+    host = socket.gethostname()
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    names = {
+        "stale": f".case.nc.{dead.pid}@{host}.abc123.tmp",  # its writer is gone
+        "older format": ".case.nc.k2j4h5g6.tmp",  # written before the writer was named
+        "live": f".case.nc.{os.getpid()}@{host}.def456.tmp",  # this process writes it
+        "other target": f".other.nc.{dead.pid}@{host}.abc123.tmp",
+    }
+    for name in names.values():
+        (tmp_path / name).write_text("half a file")
+    io.write_dataset(xr.Dataset({"a": ("x", np.arange(3.0))}, attrs={"status": "completed"}),
+                     tmp_path / "case.nc")
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        ["case.nc", names["live"], names["other target"]])
+    assert io.read_dataset(tmp_path / "case.nc").attrs["status"] == "completed"
+
+
+def test_the_pipeline_failure_marker_is_still_written(tmp_path):
+    from sph.study.tables import failed_case_dataset
+
+    (tmp_path / ".case.nc.1@elsewhere.abc123.tmp").write_text("left by a lost node")
+    io.write_dataset(failed_case_dataset({"kernel": "cubic"}, "error: killed", -9),
+                     tmp_path / "case.nc")
+    assert [p.name for p in tmp_path.iterdir()] == ["case.nc"]
+    ds = io.read_dataset(tmp_path / "case.nc")
+    assert ds.attrs["status"] == "failed" and ds.attrs["returncode"] == -9
+
+
