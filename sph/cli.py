@@ -155,8 +155,9 @@ def main(argv=None) -> int:
     run_parser = sub.add_parser("run", help="simulate one case and write its netCDF file")
     run_parser.add_argument("--out", required=True, help="output netCDF path")
     run_parser.add_argument("--params", help="YAML file of parameters")
-    run_parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                            help="set one parameter (repeatable; overrides --params)")
+    run_parser.add_argument("--set", action="extend", nargs="+", default=[],
+                            metavar="KEY=VALUE", help="set parameters (--set a=1 b=2; "
+                            "repeatable; overrides --params)")
     run_parser.add_argument("--quiet", action="store_true", help="no progress lines")
     run_parser.add_argument("--progress-seconds", type=float, default=5.0,
                             help="seconds between progress lines (default 5)")

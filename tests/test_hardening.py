@@ -100,3 +100,11 @@ def test_the_pipeline_failure_marker_is_still_written(tmp_path):
     assert ds.attrs["status"] == "failed" and ds.attrs["returncode"] == -9
 
 
+# --------------------------------------------------------------------------- --set
+def test_set_takes_several_pairs_and_still_refuses_a_bad_one(tmp_path):
+    result = cli("run", "--out", str(tmp_path / "a.nc"), "--set", "particles_across=8",
+                 "kernel=spline", "--set", "t_end=0.02")
+    assert result.returncode == 2 and "parameter 'kernel': got 'spline'" in result.stderr
+    result = cli("run", "--out", str(tmp_path / "a.nc"), "--set", "particles_across=8", "t_end")
+    assert result.returncode == 2 and "parameter '--set': got 't_end'" in result.stderr
+    assert list(tmp_path.iterdir()) == []
