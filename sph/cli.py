@@ -53,14 +53,55 @@ def parse_assignments(items: list[str]) -> dict:
     return values
 
 
+class DuplicateKeyError(yaml.constructor.ConstructorError):
+    """A key given twice in one YAML mapping; ``key``, ``lines`` (first, again)."""
+
+    def __init__(self, key, lines, node_mark, key_mark):
+        self.key, self.lines = key, lines
+        super().__init__("while constructing a mapping", node_mark,
+                         f"key {key!r} appears twice (lines {lines[0]} and {lines[1]})",
+                         key_mark)
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """yaml.SafeLoader that refuses a key given twice in one mapping (PyYAML keeps the
+    last value without a word). A key that overrides one merged in with ``<<`` is fine."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            first = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                line = key_node.start_mark.line + 1
+                try:
+                    if key in first:
+                        raise DuplicateKeyError(key, (first[key], line), node.start_mark,
+                                                key_node.start_mark)
+                    first[key] = line
+                except TypeError:  # an unhashable key: PyYAML's own error follows
+                    pass
+        return super().construct_mapping(node, deep)
+
+
+def safe_load_unique(text: str):
+    """yaml.safe_load, except that a key twice in one mapping raises DuplicateKeyError."""
+    return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader
+
+
 def load_params(path: str | None, assignments: list[str]) -> dict:
     params = {}
     if path:
         try:
-            loaded = yaml.safe_load(Path(path).read_text()) or {}
+            loaded = safe_load_unique(Path(path).read_text()) or {}
         except OSError as error:
             raise ParameterError("--params", path, f"a readable YAML file ({error.strerror})"
                                  ) from None
+        except DuplicateKeyError as error:
+            raise ParameterError("--params", path, f"a YAML file that sets each parameter "
+                                 f"once: {error.key!r} is set at lines {error.lines[0]} and "
+                                 f"{error.lines[1]}") from None
         except yaml.YAMLError as error:
             raise ParameterError("--params", path, f"valid YAML; {_yaml_problem(error)}"
                                  ) from None

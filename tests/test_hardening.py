@@ -12,6 +12,7 @@ import xarray as xr
 
 import sph
 from sph import io, study
+from sph.cli import DuplicateKeyError, safe_load_unique
 from sph.params import ParameterError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -108,3 +109,53 @@ def test_set_takes_several_pairs_and_still_refuses_a_bad_one(tmp_path):
     result = cli("run", "--out", str(tmp_path / "a.nc"), "--set", "particles_across=8", "t_end")
     assert result.returncode == 2 and "parameter '--set': got 't_end'" in result.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- repeated keys
+def test_a_params_file_that_repeats_a_key_is_refused_naming_it(tmp_path):
+    params = tmp_path / "case.yaml"
+    params.write_text("kernel: quintic\nparticles_across: 8\nkernel: cubic\n")
+    result = cli("run", "--out", str(tmp_path / "case.nc"), "--params", str(params))
+    assert result.returncode == 2, result.stderr
+    assert "parameter '--params'" in result.stderr and "'kernel'" in result.stderr
+    assert "lines 1 and 3" in result.stderr and "Traceback" not in result.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["case.yaml"]
+
+
+def test_repeated_keys_are_found_at_any_depth_and_merges_may_be_overridden():
+    with pytest.raises(DuplicateKeyError) as caught:
+        safe_load_unique("studies:\n  a:\n    fixed: {t_end: 0.6, t_end: 0.3}\n")
+    assert caught.value.key == "t_end" and caught.value.lines == (3, 3)
+    merged = safe_load_unique("base: &b {t_end: 0.6, kernel: cubic}\ncase:\n  <<: *b\n"
+                              "  t_end: 0.3\n")
+    assert merged["case"] == {"t_end": 0.3, "kernel": "cubic"}
+
+
+def test_a_pipeline_config_file_that_repeats_a_key_is_refused(tmp_path):
+    text = ("studies:\n  tiny:\n    grid:\n      kernel: [quintic]\n    fixed:\n"
+            "      t_end: 0.03\n      output_interval: 0.01\n      t_end: 0.02\n")
+    configfile = tmp_path / "config.yaml"
+    configfile.write_text(text)
+    import yaml
+
+    config = yaml.safe_load(text)  # what Snakemake hands the Snakefile: the last value
+    study.check_config(config)  # the dict alone looks fine
+    with pytest.raises(study.ConfigError) as caught:
+        study.check_config(config, files=[configfile])
+    message = str(caught.value)
+    assert str(configfile) in message and "'t_end'" in message and "lines 6 and 8" in message
+
+
+@pytest.mark.slow
+def test_snakemake_refuses_a_configfile_that_repeats_a_key(tmp_path):
+    configfile = tmp_path / "dup.yaml"
+    configfile.write_text("studies:\n  tiny:\n    grid:\n      kernel: [quintic]\n"
+                          "      kernel: [cubic]\n    fixed: {particles_across: 8, "
+                          "length_ratio: 0, t_end: 0.03, output_interval: 0.01}\n")
+    result = subprocess.run([sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"),
+                             "--directory", str(tmp_path), "-n", "--configfile",
+                             str(configfile)], capture_output=True, text=True, env=env(),
+                            timeout=300, cwd=tmp_path)
+    text = result.stdout + result.stderr
+    assert result.returncode != 0 and "invalid pipeline config" in text, text[-3000:]
+    assert "'kernel'" in text and "lines 4 and 5" in text

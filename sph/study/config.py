@@ -160,14 +160,18 @@ def _schema_messages(config: Mapping[str, Any], schema: Mapping[str, Any]) -> li
     return messages
 
 
-def check_config(config: Mapping[str, Any], schema: Mapping[str, Any] | None = None) -> None:
+def check_config(config: Mapping[str, Any], schema: Mapping[str, Any] | None = None,
+                 files: Iterable[str | Path] = ()) -> None:
     """Check the config against the schema (every problem reported, each naming
     study, key and value) and check every expanded case with sph.params.validate.
+    ``files`` are the config files it was read from (Snakemake's
+    ``workflow.configfiles``): read again, a key given twice in one mapping is refused
+    (Snakemake keeps the last value without a word).
 
     Raises ConfigError.
     """
     schema = schema if schema is not None else config_schema()
-    messages = _schema_messages(config, schema)
+    messages = [*_duplicate_key_messages(files), *_schema_messages(config, schema)]
     if not messages:
         for study, spec in config["studies"].items():
             both = sorted(set(spec["grid"]) & set(spec.get("fixed", {})))
@@ -193,6 +197,22 @@ def check_config(config: Mapping[str, Any], schema: Mapping[str, Any] | None = N
                     break
     if messages:
         raise ConfigError("invalid pipeline config:\n  " + "\n  ".join(messages))
+
+
+def _duplicate_key_messages(files: Iterable[str | Path]) -> list[str]:
+    from sph.cli import DuplicateKeyError, safe_load_unique
+
+    messages = []
+    for path in files:
+        try:
+            safe_load_unique(Path(path).read_text(encoding="utf-8"))
+        except DuplicateKeyError as error:
+            messages.append(f"config file '{path}': key {error.key!r} is given twice in one "
+                            f"mapping (lines {error.lines[0]} and {error.lines[1]}); give it "
+                            "once")
+        except (OSError, yaml.YAMLError):  # Snakemake has read it: not ours to judge
+            pass
+    return messages
 
 
 def check_case(case: Mapping[str, Any], max_memory_mb: float | None = None) -> dict[str, Any]:

@@ -9,10 +9,11 @@ from snakemake.utils import validate
 import sph.study as study_lib
 
 # 1) Our own pass over the schema first: it reports every problem with the
-#    study, the key and the value; 2) Snakemake's validate (fills defaults);
-#    3) inside check_config every expanded case also went through
+#    study, the key and the value, and a key given twice in a config file (read
+#    again: Snakemake keeps the last value); 2) Snakemake's validate (fills
+#    defaults); 3) inside check_config every expanded case also went through
 #    sph.params.validate, so schema and solver cannot disagree.
-study_lib.check_config(config)
+study_lib.check_config(config, files=workflow.configfiles)
 
 
 validate(config, "../schemas/config.schema.yaml")
