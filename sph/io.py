@@ -95,7 +95,7 @@ def to_dataset(records, snapshots, scene, params, derived) -> xr.Dataset:
     for name, (units, long_name) in scene.extra_variables.items():
         variables[name] = (("time",), series(name), {"units": units, "long_name": long_name})
     ds = xr.Dataset(variables, coords=coords)
-    ds.attrs.update({name: attribute(params[name]) for name in PARAMETERS})
+    ds.attrs.update({name: attribute(params[name]) for name in PARAMETERS if name in params})
     ds.attrs.update({name: attribute(value) for name, value in derived.items()})
     ds.attrs["profile_coordinate"] = profile.name if profile is not None else ""
     ds.attrs["units_of_attributes"] = "; ".join(

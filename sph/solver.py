@@ -259,6 +259,8 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         if p["laplacian_correction"] else "none",
         smoothing_correction=system.smoothing_c,
         density_diffusion_form="antuono" if system.antuono else "molteni",
+        # not recorded as parameters: the scene does not use them (sph.scenes.geometry)
+        unused_parameters=", ".join(info["unused_parameters"]),
         wall_seconds=clock.perf_counter() - started, params_hash=parameter_hash(p))
     sizes = scene.sizes
     resolved = dict(p, density_method=info["density_method"],
@@ -270,6 +272,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
                     body_force=scene.body_force[0], dt_factor=info["dt_factor"],
                     wall_layers=sizes["wall_layers"],
                     profile_bins=len(scene.profile.edges) - 1 if scene.profile else None)
+    resolved = {k: v for k, v in resolved.items() if k not in info["unused_parameters"]}
     return io.to_dataset(records, snapshots, scene, resolved, derived)
 
 

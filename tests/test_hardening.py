@@ -159,3 +159,45 @@ def test_snakemake_refuses_a_configfile_that_repeats_a_key(tmp_path):
     text = result.stdout + result.stderr
     assert result.returncode != 0 and "invalid pipeline config" in text, text[-3000:]
     assert "'kernel'" in text and "lines 4 and 5" in text
+
+
+# --------------------------------------------------------------------------- unused parameters
+@pytest.mark.parametrize("params,name", [
+    (dict(scene="taylor_green", walls=False), "walls"),
+    (dict(scene="taylor_green", wall_velocity="morris"), "wall_velocity"),
+    (dict(scene="taylor_green", wall_layers=4), "wall_layers"),
+    (dict(scene="taylor_green", length_ratio=0, particles_across=16), "length_ratio"),
+    (dict(scene="taylor_green", profile_bins=8), "profile_bins"),
+    (dict(scene="taylor_green", forcing="thesis"), "forcing"),
+    (dict(scene="couette", forcing="thesis"), "forcing"),
+    (dict(scene="pipe", walls=False), "walls"),
+    (dict(walls=False, wall_layers=4, particles_across=20, length_ratio=0), "wall_layers"),
+    (dict(walls=False, wall_velocity="adami", particles_across=20, length_ratio=0),
+     "wall_velocity"),
+])
+def test_a_parameter_the_scene_does_not_use_is_refused(params, name):
+    error = refused(params)
+    assert error.name == name and error.value == params[name]
+    assert f"does not use {name}" in str(error) and "(its default)" in str(error)
+
+
+def test_unused_parameters_at_their_defaults_are_not_recorded_as_applied(tmp_path):
+    out = tmp_path / "tg.nc"
+    result = cli("run", "--quiet", "--out", str(out), "--set", "scene=taylor_green",
+                 "particles_across=16", "v0=1e-3", "diameter=0.1", "t_end=0.5",
+                 "output_interval=0.5")
+    assert result.returncode == 0, result.stderr
+    attrs = io.read_dataset(out).attrs
+    unused = ("walls", "wall_velocity", "wall_layers", "length_ratio", "forcing",
+              "profile_bins")
+    assert attrs["unused_parameters"].split(", ") == list(unused)
+    assert not set(unused) & set(attrs)
+    assert attrs["kernel"] == "quintic" and attrs["particles_across"] == 16  # the used ones
+
+
+def test_the_cli_refuses_an_unused_parameter_with_exit_2(tmp_path):
+    result = cli("run", "--out", str(tmp_path / "a.nc"), "--set", "scene=taylor_green",
+                 "length_ratio=0", "particles_across=16")
+    assert result.returncode == 2
+    assert "parameter 'length_ratio': got 0.0" in result.stderr
+    assert "diameter x diameter" in result.stderr and list(tmp_path.iterdir()) == []

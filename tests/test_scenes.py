@@ -32,9 +32,10 @@ def test_the_core_knows_no_geometry():
 @pytest.mark.parametrize("scene,dim,walls", [("poiseuille", 2, True), ("couette", 2, True),
                                              ("pipe", 3, True), ("taylor_green", 2, False)])
 def test_scenes_build_only_what_they_need(scene, dim, walls):
-    extra = dict(v0=1e-3, diameter=0.1) if scene == "taylor_green" else {}
-    info = plan(dict(scene=scene, particles_across=10, length_ratio=0, t_end=0.01,
-                     output_interval=0.01, **extra))
+    # the vortex's box is square: it takes no length_ratio
+    extra = dict(v0=1e-3, diameter=0.1) if scene == "taylor_green" else dict(length_ratio=0)
+    info = plan(dict(scene=scene, particles_across=10, t_end=0.01, output_interval=0.01,
+                     **extra))
     system, built = build_system(info)
     assert system.pos.shape[1] == dim and system.vel.shape[1] == dim
     assert (system.n_total > system.n_fluid) == walls

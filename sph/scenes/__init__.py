@@ -1,18 +1,22 @@
 """Scenes: everything particular to one flow, one module each.
 
 A scene module provides ``geometry(p)`` (sizes, forcing and reference speed from
-the parameters, cheap: no particle arrays) and ``build(p)`` (a :class:`Scene`
+the parameters, cheap: no particle arrays), ``build(p)`` (a :class:`Scene`
 with particles, per-wall-particle data, forcing, the exact solution and what to
-measure). The solver core reads only the :class:`Scene`; it knows no geometry.
+measure) and ``IGNORED``, the parameters it does not use (name -> what it has
+instead), which :func:`geometry` refuses unless they are at their defaults. The
+solver core reads only the :class:`Scene`; it knows no geometry.
 """
 from __future__ import annotations
 
 import importlib
+import json
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
+from ..params import PARAMETERS, ParameterError
 from ..params import SCENES as SCENE_NAMES
 
 #: per-particle exact velocity (n, dim) at the positions (n, dim) and time t
@@ -76,9 +80,33 @@ def module(name: str):
     return importlib.import_module(f".{name}", __name__)
 
 
+#: parameters only wall particles use
+WALL_PARAMETERS = ("wall_velocity", "wall_layers")
+
+
 def geometry(p: dict) -> dict:
-    """Cheap sizes of the case (no particle arrays)."""
-    return module(p["scene"]).geometry(p)
+    """Cheap sizes of the case (no particle arrays), with ``unused_parameters``: those
+    the scene module declares in ``IGNORED`` and, in a case without wall particles,
+    WALL_PARAMETERS. Refuses any of them set to another value than its default."""
+    scene = module(p["scene"])
+    unused = dict(getattr(scene, "IGNORED", {}))
+    _refuse_unused(p, unused)
+    g = scene.geometry(p)
+    if g["wall_particles"] == 0:
+        walls = {name: "this case has no wall particles" for name in WALL_PARAMETERS
+                 if name not in unused}
+        _refuse_unused(p, walls)
+        unused.update(walls)
+    g["unused_parameters"] = tuple(unused)
+    return g
+
+
+def _refuse_unused(p: dict, unused: dict) -> None:
+    for name, instead in unused.items():
+        default = PARAMETERS[name].default
+        if p[name] != default:
+            raise ParameterError(name, p[name], f"{json.dumps(default)} (its default) or "
+                                 f"absent: scene {p['scene']} does not use {name} ({instead})")
 
 
 def build(p: dict) -> Scene:

@@ -18,6 +18,8 @@ from ..analytic import pipe as exact_solution
 from . import Profile, Scene, layout
 
 EXACT_SOURCE = "start-up pipe flow, Bessel series (e.g. Batchelor 1967, sect. 4.3; Szymanski 1932)"
+IGNORED = {"walls": "its wall is always there; walls: false is the planar channel's "
+                    "periodic box"}  # sph.scenes.geometry
 
 
 def body_force(p: dict) -> float:

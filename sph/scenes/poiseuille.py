@@ -14,6 +14,7 @@ from ..analytic import poiseuille_velocity
 from . import Scene, channel
 
 EXACT_SOURCE = "Morris, Fox & Zhu 1997 eq. 23 (thesis eq. 1.47 with its (2n+1)^3 restored)"
+IGNORED: dict = {}  # it uses every parameter (the wall ones only with walls, sph.scenes.geometry)
 
 
 def body_force(p: dict) -> float:

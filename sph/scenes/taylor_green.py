@@ -15,13 +15,19 @@ from ..params import ParameterError
 from . import Scene, layout
 
 EXACT_SOURCE = "Taylor & Green 1937 (2D decaying vortex)"
+IGNORED = {  # parameter -> what the vortex has instead (sph.scenes.geometry)
+    "walls": "its box is periodic in x and y, without walls",
+    "wall_velocity": "it has no walls",
+    "wall_layers": "it has no walls",
+    "length_ratio": "its box is diameter x diameter",
+    "forcing": "it has no body force",
+    "profile_bins": "it bins no profile; error_decay and error_l1_speed measure the field",
+}
 H_OVER_DX = {"quintic": 1.3, "gaussian": 1.3, "quadratic": 1.95, "cubic": 1.95,
              "wendland": 1.95}  # support radius 3.9 dx for every kernel
 
 
 def geometry(p: dict) -> dict:
-    if p["forcing"] != "v0":
-        raise ParameterError("forcing", p["forcing"], "v0 for scene taylor_green (it has no body force)")
     if p["body_force"] not in (None, 0.0):
         raise ParameterError("body_force", p["body_force"], "null or 0 for scene taylor_green")
     wide = dict(p, length_ratio=1.0)
