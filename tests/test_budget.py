@@ -28,7 +28,9 @@ INFEASIBLE = [
     (["smoothing_length=1e-100"], "smoothing_length", "max_steps"),
     (["max_steps=1000"], "dt_factor", "t_end <="),
     (["max_memory_mb=1"], "particles", "max_memory_mb = 1"),
-    (["smoothing_length=1", "particles_across=40", "length_ratio=0"], "smoothing_length",
+    # h 0.3 of D (a wider kernel than the fluid is refused before: sph.scenes.layout)
+    # at 10000 across: ~2.5e8 neighbours a particle
+    (["smoothing_length=3e-4", "particles_across=10000", "length_ratio=0"], "smoothing_length",
      "no useful case fits"),
 ]
 

@@ -201,3 +201,35 @@ def test_the_cli_refuses_an_unused_parameter_with_exit_2(tmp_path):
     assert result.returncode == 2
     assert "parameter 'length_ratio': got 0.0" in result.stderr
     assert "diameter x diameter" in result.stderr and list(tmp_path.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- resolution
+@pytest.mark.parametrize("params,name,minimum", [
+    (dict(scene="pipe", particles_across=2, length_ratio=0), "particles_across", 3),
+    (dict(scene="pipe", particles_across=3, length_ratio=0, kernel="cubic"),
+     "particles_across", 4),  # h = 2 dx in 3D: support 4 dx
+    (dict(particles_across=2, length_ratio=0), "particles_across", 3),
+    (dict(scene="couette", particles_across=2, length_ratio=0), "particles_across", 3),
+    (dict(particles_across=10, length_ratio=0, h_over_dx=4.0), "particles_across", 12),
+])
+def test_a_resolution_below_the_kernel_support_is_refused_naming_the_minimum(
+        params, name, minimum):
+    error = refused(params)
+    assert error.name == name and f"at least {minimum} particles across" in str(error)
+    sph.plan(dict(params, particles_across=minimum))  # the minimum itself runs
+
+
+def test_a_fixed_smoothing_length_wider_than_the_fluid_is_refused():
+    error = refused(dict(smoothing_length=4e-4, kernel="gaussian"))
+    assert error.name == "smoothing_length" and "<= 0.0003333 m" in str(error)
+    sph.plan(dict(smoothing_length=1.73e-4, kernel="gaussian", particles=900))  # the thesis's
+
+
+def test_every_committed_config_passes_the_new_checks():
+    import yaml
+
+    for path in sorted((ROOT / "config").glob("*.yaml")) + [
+            ROOT / "tests" / "slurm" / "tiny_config.yaml"]:
+        config = yaml.safe_load(path.read_text())
+        if "studies" in config:
+            study.check_config(config, files=[path])

@@ -18,6 +18,8 @@ def geometry(p: dict) -> dict:
     if not walls and layout.search_radius(p, g) >= p["diameter"] / 2:
         raise ParameterError("diameter", p["diameter"], "a width larger than twice the kernel "
                              "support when walls is false")
+    if walls:
+        layout.check_resolution(p, g)
     layers = layout.wall_layers(p, g) if walls else 0
     g.update(dim=2, particles_along=along, segment_length=along * g["dx"], wall_layers=layers,
              fluid_particles=g["particles_across"] * along, wall_particles=2 * layers * along,

@@ -54,6 +54,28 @@ def periodic_cells(p: dict, g: dict, per_layer: int = 1) -> int:
     return along
 
 
+def check_resolution(p: dict, g: dict) -> None:
+    """Refuse a walled scene whose fluid, across D, is narrower than the kernel support:
+    every fluid particle's kernel would reach through the fluid to the far wall, and a
+    profile across it is not resolved (a pipe 2 across ran 21 particles to 43 % error)."""
+    radius, dx, across = g["support_radius"], g["dx"], g["particles_across"]
+    if across * dx >= radius * (1 - 1e-9):
+        return
+    support = radius / g["h"]
+    if p["smoothing_length"] is not None:
+        raise ParameterError("smoothing_length", p["smoothing_length"],
+                             f"<= {p['diameter'] / support:.4g} m (diameter / {support:g}): "
+                             f"the fluid, {p['diameter']:g} m across, must be at least as wide "
+                             f"as the support of kernel {p['kernel']} ({radius:.3g} m)")
+    minimum = math.ceil(radius / dx * (1 - 1e-9))
+    name = "particles_across" if p["particles_across"] is not None else "particles"
+    raise ParameterError(name, p[name], f"a resolution of at least {minimum} particles "
+                         f"across D (this gives {across}), or a smaller h_over_dx: the "
+                         f"fluid must be at least as wide as the kernel support, "
+                         f"{radius / dx:.3g} spacings for kernel {p['kernel']} at h = "
+                         f"{g['h_over_dx']:.3g} dx")
+
+
 def wall_layers(p: dict, g: dict) -> int:
     """Layers of wall particles: enough to cover the kernel support, ceil(support / dx)."""
     if p["wall_layers"] is not None:

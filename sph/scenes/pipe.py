@@ -60,6 +60,7 @@ def geometry(p: dict) -> dict:
     dx, radius = g["dx"], p["diameter"] / 2
     per_layer = int(ring_counts(ring_radii(g["particles_across"], dx), dx).sum())
     along = layout.periodic_cells(q, g)
+    layout.check_resolution(p, g)
     layers = layout.wall_layers(p, g)
     wall_radii = radius + (np.arange(layers) + 0.5) * dx
     wall_per_layer = int(ring_counts(wall_radii, dx).sum())
