@@ -7,11 +7,12 @@ import os
 import signal
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import yaml
 
-from .params import SCENES, ParameterError, describe, json_schema
+from .params import SCENES, ParameterError, ParameterWarning, describe, json_schema
 
 
 class ProgressPrinter:
@@ -151,12 +152,22 @@ def command_run(args) -> int:
     print(f"[sph] {p['scene']} kernel={p['kernel']} fluid={info['fluid_particles']} "
           f"wall={info['wall_particles']} dt={info['dt']:.3g} s steps={info['steps']}",
           file=sys.stderr, flush=True)
-    ds = run(params, progress=None if args.quiet else ProgressPrinter(args.progress_seconds))
+    with warnings.catch_warnings():  # run() warns of threads beyond the cores, a high Mach number
+        warnings.showwarning = _show_parameter_warning
+        ds = run(params, progress=None if args.quiet else ProgressPrinter(args.progress_seconds))
     io.write_dataset(ds, args.out)
     print(f"[sph] {ds.attrs['status']} in {ds.attrs['wall_seconds']:.1f} s -> {args.out}"
           + (f" ({ds.attrs['divergence_reason']} at t = {ds.attrs['divergence_time']:.4g} s)"
              if ds.attrs["status"] == "diverged" else ""), file=sys.stderr)
     return 0
+
+
+def _show_parameter_warning(message, category, *args, _shown=warnings.showwarning, **kwargs):
+    """A ParameterWarning as one line, ``warning: ...``; others as Python shows them."""
+    if issubclass(category, ParameterWarning):
+        print(f"warning: {message}", file=sys.stderr, flush=True)
+    else:
+        _shown(message, category, *args, **kwargs)
 
 
 def command_params(args) -> int:

@@ -29,6 +29,8 @@ VARIABLES = {
                                "exact x velocity averaged over the same particles"),
     "mean_velocity_x": (("time",), "m s-1", "mass-weighted mean x velocity of the fluid"),
     "max_density_deviation": (("time",), "1", "maximum |rho/rho0 - 1| over the fluid"),
+    "max_mach_number": (("time",), "1", "maximum fluid particle speed divided by the sound "
+                        "speed c0"),
     "snapshot_time": (("snapshot",), "s", "time of the particle snapshot"),
     **{f"position_{c}": (("snapshot", "particle"), "m", f"fluid particle {c} position")
        for c in AXES},
@@ -70,7 +72,8 @@ def to_dataset(records, snapshots, scene, params, derived) -> xr.Dataset:
         return np.array(values, dtype=float).reshape(len(snapshots), n_fluid)
 
     data = {name: series(name) for name in
-            ("error_l2", "error_max", "error_thesis", "mean_velocity_x", "max_density_deviation")}
+            ("error_l2", "error_max", "error_thesis", "mean_velocity_x", "max_density_deviation",
+             "max_mach_number")}
     data["snapshot_time"] = np.array([s["time"] for s in snapshots], dtype=float)
     for k in range(dim):
         data[f"position_{AXES[k]}"] = snap("position", k)

@@ -11,6 +11,7 @@ def measure(system, scene, t: float) -> dict:
 
     error_l2: ||v - v_exact|| / ||v_exact|| over fluid particles (primary metric);
     error_max: max |v - v_exact| / reference speed;
+    max_mach_number: the largest fluid particle speed / c0 (weakly compressible: << 1);
     error_thesis: mean over profile bins of |u_bin - u_exact,bin| / |u_exact,bin| (the
     thesis's section measurement, over the whole periodic segment since the flow is
     uniform along it). Each bin's exact value is the exact velocity averaged over the
@@ -19,7 +20,8 @@ def measure(system, scene, t: float) -> dict:
     n = system.n_fluid
     pos, vel, mass = system.pos[:n], system.vel[:n], system.mass[:n]
     record = {"time": t, "mean_velocity_x": float(np.sum(mass * vel[:, 0]) / np.sum(mass)),
-              "max_density_deviation": float(np.abs(system.rho[:n] / system.rho0 - 1).max())}
+              "max_density_deviation": float(np.abs(system.rho[:n] / system.rho0 - 1).max()),
+              "max_mach_number": float(np.sqrt(np.sum(vel**2, axis=1)).max() / system.c0)}
     if scene.exact_velocity is None:
         exact = np.full_like(vel, np.nan)
         record.update(error_l2=np.nan, error_max=np.nan)

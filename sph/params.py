@@ -25,6 +25,10 @@ class ParameterError(ValueError):
         super().__init__(f"parameter '{name}': got {value!r}; allowed: {allowed}")
 
 
+class ParameterWarning(UserWarning):
+    """A case that runs, but perhaps not as meant (also recorded in the case's attributes)."""
+
+
 @dataclass(frozen=True)
 class Parameter:
     name: str

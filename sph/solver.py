@@ -7,7 +7,9 @@ particles, the body force only where it is not zero.
 from __future__ import annotations
 
 import math
+import os
 import time as clock
+import warnings
 from typing import Callable
 
 import numpy as np
@@ -15,7 +17,7 @@ import numpy as np
 from . import budget, equations, io, kernels, measure, regularisation, scenes
 from .equations import density_from_pressure
 from .integrator import System, stable_time_step
-from .params import ParameterError, parameter_hash, validate
+from .params import ParameterError, ParameterWarning, parameter_hash, validate
 
 Progress = Callable[[float, float, int, int], None]  # (simulated t, t_end, step, steps)
 
@@ -53,7 +55,30 @@ def plan(params: dict) -> dict:
                 estimated_pair_interactions=int(fluid * g["neighbours_estimate"]))
     info["memory_bytes"] = budget.memory_bytes(info)
     info["estimated_cpu_hours"] = budget.cpu_hours(info)
+    info.update(_warnings(p, v_ref / c0))
     return info
+
+
+#: reference speed / c0 above which the flow is not weakly compressible (density
+#: deviations ~ Ma^2, 9 % at 0.3)
+MACH_LIMIT = 0.3
+
+
+def _warnings(p: dict, mach: float) -> dict:
+    """What runs but perhaps not as meant: threads beyond this process's cores, a Mach
+    number above MACH_LIMIT. run() warns of them and records them."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    found = []
+    if p["threads"] > cores:
+        found.append(f"threads = {p['threads']} but this process may run on {cores} cores "
+                     "(os.sched_getaffinity): more threads only share them (the case's "
+                     "threads_used says how many ran)")
+    if mach > MACH_LIMIT:
+        found.append(f"Mach number {mach:.3g} (reference speed / c0 = 1 / sound_speed_factor) "
+                     f"> {MACH_LIMIT}: the flow is not weakly compressible (density "
+                     f"deviations ~ Ma^2 = {mach**2:.2g}); sound_speed_factor >= "
+                     f"{1 / MACH_LIMIT:.3g} keeps it below")
+    return dict(mach_number=mach, cpu_cores_available=cores, warnings=found)
 
 
 #: shear strain U t_end / D above which the rows of a walled lattice count as sliding past
@@ -206,6 +231,8 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
     import numba
 
     info = plan(params)
+    for text in info["warnings"]:
+        warnings.warn(text, ParameterWarning, stacklevel=2)
     p = info["params"]
     numba.set_num_threads(min(p["threads"], numba.config.NUMBA_NUM_THREADS))
     started = clock.perf_counter()
@@ -240,7 +267,8 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
             snapshots.append(_snapshot(system, t))
     derived = {key: info[key] for key in (
         "dx", "h", "support_radius", "particles_along", "segment_length", "fluid_particles",
-        "wall_particles", "dt", "c0", "reynolds", "dim", "acoustic_dt_factor")}
+        "wall_particles", "dt", "c0", "reynolds", "dim", "acoustic_dt_factor", "mach_number",
+        "cpu_cores_available")}
     derived.update(
         steps=step, mean_neighbours=interactions / system.n_fluid,
         pair_interactions_per_step=interactions, reference_speed=scene.reference_speed,
@@ -259,6 +287,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         if p["laplacian_correction"] else "none",
         smoothing_correction=system.smoothing_c,
         density_diffusion_form="antuono" if system.antuono else "molteni",
+        threads_used=numba.get_num_threads(), warnings=" | ".join(info["warnings"]),
         # not recorded as parameters: the scene does not use them (sph.scenes.geometry)
         unused_parameters=", ".join(info["unused_parameters"]),
         wall_seconds=clock.perf_counter() - started, params_hash=parameter_hash(p))

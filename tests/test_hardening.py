@@ -13,7 +13,7 @@ import xarray as xr
 import sph
 from sph import io, study
 from sph.cli import DuplicateKeyError, safe_load_unique
-from sph.params import ParameterError
+from sph.params import ParameterError, ParameterWarning
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ["particles_across=8", "length_ratio=0", "t_end=0.02", "output_interval=0.01"]
@@ -233,3 +233,34 @@ def test_every_committed_config_passes_the_new_checks():
         config = yaml.safe_load(path.read_text())
         if "studies" in config:
             study.check_config(config, files=[path])
+
+
+# --------------------------------------------------------------------------- threads, Mach
+def test_threads_beyond_the_cores_and_a_high_mach_number_are_warned_and_recorded(tmp_path):
+    cores = len(os.sched_getaffinity(0))
+    assert sph.plan({})["warnings"] == []
+    out = tmp_path / "case.nc"
+    # several pairs after one --set, and a second --set
+    result = cli("run", "--quiet", "--out", str(out), "--set", *TINY,
+                 f"threads={cores + 1}", "--set", "sound_speed_factor=2")
+    assert result.returncode == 0, result.stderr
+    lines = [line for line in result.stderr.splitlines() if line.startswith("warning:")]
+    assert len(lines) == 2, result.stderr
+    assert f"threads = {cores + 1}" in lines[0] and f"{cores} cores" in lines[0]
+    assert "Mach number 0.5" in lines[1] and "sound_speed_factor >= 3.33" in lines[1]
+    ds = io.read_dataset(out)
+    assert ds.attrs["particles_across"] == 8 and ds.attrs["sound_speed_factor"] == 2
+    assert ds.attrs["mach_number"] == 0.5 and ds.attrs["cpu_cores_available"] == cores
+    assert "threads =" in ds.attrs["warnings"] and "Mach number" in ds.attrs["warnings"]
+    mach = ds["max_mach_number"]
+    assert mach.dims == ("time",) and mach.attrs["units"] == "1" and mach.attrs["long_name"]
+    assert np.all(mach.values > 0) and np.all(mach.values < 1)
+
+
+def test_sph_run_warns_of_a_high_mach_number():
+    case = dict(particles_across=8, length_ratio=0, t_end=0.01, output_interval=0.01,
+                sound_speed_factor=2)
+    with pytest.warns(ParameterWarning, match="Mach number 0.5"):
+        ds = sph.run(case)
+    speed = np.sqrt(ds["velocity_x"][-1] ** 2 + ds["velocity_y"][-1] ** 2).max()
+    assert float(ds["max_mach_number"][-1]) == pytest.approx(float(speed) / ds.attrs["c0"])
