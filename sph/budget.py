@@ -31,12 +31,13 @@ stays. The model is above every measured peak (by 3-55 %), never below one.
 """
 from __future__ import annotations
 
+import json
 import math
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
-from .params import ParameterError
+from .params import PARAMETERS, ParameterError
 
 BASE_BYTES = 300e6  # interpreter, numpy, scipy, numba (compiled kernels), xarray, netCDF4
 #: per particle (fluid and wall): ~15 float64 state arrays, the rebuild reference,
@@ -67,31 +68,69 @@ def check_lengths(p: dict[str, Any]) -> None:
                                  "be beyond any max_steps)")
 
 
-def check_steps(params: dict[str, Any], p: dict[str, Any], dt_max: float) -> float:
-    """The step count in floating point (inf if the step underflows); refuse it if it
-    exceeds ``max_steps``. ``params`` are the given ones (to name what was set)."""
-    interval, t_end, limit = p["output_interval"], p["t_end"], p["max_steps"]
-    outputs = math.floor(t_end / interval * (1 + 1e-12))
+def step_count(p: dict[str, Any], dt_max: float) -> float:
+    """Output times x steps per output in floating point (inf if the step underflows)."""
+    interval = p["output_interval"]
+    outputs = math.floor(p["t_end"] / interval * (1 + 1e-12))
     per_output = max(1.0, math.ceil(interval / dt_max * (1 - 1e-12))) if dt_max > 0 and \
         math.isfinite(interval / dt_max) else math.inf
-    steps = outputs * per_output
+    return outputs * per_output
+
+
+#: given parameters that can drive the step count (a tie names the first)
+STEP_DRIVERS = ("dt_factor", "body_force", "v0", "sound_speed_factor", "viscosity", "diameter",
+                "smoothing_length", "h_over_dx", "particles_across", "particles", "wall_layers",
+                "t_end", "output_interval")
+
+
+def check_steps(params: dict[str, Any], p: dict[str, Any], dt_max: float,
+                steps_of: Callable[[dict], float] | None = None) -> float:
+    """The step count in floating point (inf if the step underflows); refuse it if it
+    exceeds ``max_steps``. ``params`` are the given ones; the refusal names the one
+    whose default would cut the count most (``steps_of(params)``: the count of other
+    parameters), else the first given of the spacing's and the step's parameters."""
+    interval, t_end, limit = p["output_interval"], p["t_end"], p["max_steps"]
+    steps = step_count(p, dt_max)
     if steps <= limit:
         return steps
+    outputs = math.floor(t_end / interval * (1 + 1e-12))
+    per_output = steps / outputs
+    driver = None if outputs > limit else _step_driver(params, steps, steps_of)
     if outputs > limit:
         name, fits = "output_interval", f"output_interval >= {t_end / limit:.3g} s"
     else:
-        name = _first_given(params, ("dt_factor", "output_interval", "t_end", "smoothing_length",
-                                     "diameter", "particles_across", "particles", "h_over_dx"),
-                            "dt_factor")
+        name = driver[0] if driver else _first_given(
+            params, ("dt_factor", "smoothing_length", "diameter", "particles_across",
+                     "particles", "h_over_dx", "t_end", "output_interval"), "dt_factor")
         fits = (f"t_end <= {limit * interval / per_output:.3g} s at this step, or a time step "
                 f"{steps / limit:.3g} x larger" if math.isfinite(steps) else
                 "a time step that does not underflow")
+    cause = (f"{name} (at its default, {json.dumps(PARAMETERS[name].default)}, the case "
+             f"needs {driver[1]:.3g} steps)" if driver else
+             f"{STEP_PARAMETERS} (the stable step shrinks with the spacing and h)")
     raise ParameterError(name, params.get(name, p.get(name)),
                          f"a case of at most max_steps = {limit:.3g} steps; this one needs "
                          f"{steps:.3g} ({outputs:.3g} outputs x {per_output:.3g} steps of "
-                         f"dt <= {dt_max:.3g} s). The count is driven by {STEP_PARAMETERS} "
-                         f"(the stable step shrinks with the spacing and h); what fits: "
+                         f"dt <= {dt_max:.3g} s). The count is driven by {cause}; what fits: "
                          f"{fits} (or raise max_steps, at most 1e9)")
+
+
+def _step_driver(params, steps, steps_of) -> tuple[str, float] | None:
+    """(name, steps at its default) of the given parameter whose default cuts the step
+    count most, or None."""
+    if steps_of is None:
+        return None
+    found = None
+    for name in STEP_DRIVERS:
+        if params.get(name, PARAMETERS[name].default) == PARAMETERS[name].default:
+            continue
+        try:
+            fewer = steps_of({k: v for k, v in params.items() if k != name})
+        except ParameterError:  # its default does not combine with the others
+            continue
+        if fewer < steps and (found is None or fewer < found[1]):
+            found = (name, fewer)
+    return found
 
 
 def memory_bytes(info: dict[str, Any]) -> float:

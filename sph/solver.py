@@ -28,17 +28,10 @@ def plan(params: dict) -> dict:
     budget.check_lengths(p)
     g = scenes.geometry(p)
     kernel = kernels.get(p["kernel"])
-    force = max(abs(f) for f in g["body_force"])
+    dt_max, dt_factor, acoustic_dt_factor, c0 = _time_step(p, g, kernel)
     v_ref = g["reference_speed"]
-    c0 = p["sound_speed_factor"] * v_ref
-    if p["dt_factor"] is None:
-        dt_factor = kernel.default_dt_factor(g["dim"])
-        acoustic_dt_factor = kernel.default_acoustic_dt_factor(g["dim"])
-    else:
-        dt_factor = acoustic_dt_factor = p["dt_factor"]
-    dt_max = stable_time_step(g["h"], c0, v_ref, force, p["viscosity"], dt_factor,
-                              g["wall_layers"], acoustic_dt_factor)
-    budget.check_steps(params or {}, p, dt_max)  # refuses before the counts below overflow
+    # refuses before the counts below overflow, naming the parameter that drives them
+    budget.check_steps(params or {}, p, dt_max, steps_of=_step_count)
     steps_per_output = max(1, math.ceil(p["output_interval"] / dt_max * (1 - 1e-12)))
     outputs = int(math.floor(p["t_end"] / p["output_interval"] * (1 + 1e-12)))
     fluid, wall = g["fluid_particles"], g["wall_particles"]
@@ -57,6 +50,29 @@ def plan(params: dict) -> dict:
     info["estimated_cpu_hours"] = budget.cpu_hours(info)
     info.update(_warnings(p, v_ref / c0))
     return info
+
+
+def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple[float, float, float, float]:
+    """(stable time step, dt_factor, acoustic dt_factor, c0) of the case."""
+    force = max(abs(f) for f in g["body_force"])
+    c0 = p["sound_speed_factor"] * g["reference_speed"]
+    if p["dt_factor"] is None:
+        dt_factor = kernel.default_dt_factor(g["dim"])
+        acoustic_dt_factor = kernel.default_acoustic_dt_factor(g["dim"])
+    else:
+        dt_factor = acoustic_dt_factor = p["dt_factor"]
+    dt_max = stable_time_step(g["h"], c0, g["reference_speed"], force, p["viscosity"],
+                              dt_factor, g["wall_layers"], acoustic_dt_factor)
+    return dt_max, dt_factor, acoustic_dt_factor, c0
+
+
+def _step_count(params: dict) -> float:
+    """The step count of a case, unchecked (budget.check_steps asks it which given
+    parameter drives the count of a case it refuses)."""
+    p = validate(params)
+    budget.check_lengths(p)
+    g = scenes.geometry(p)
+    return budget.step_count(p, _time_step(p, g, kernels.get(p["kernel"]))[0])
 
 
 #: reference speed / c0 above which the flow is not weakly compressible (density

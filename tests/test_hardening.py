@@ -1,4 +1,7 @@
-"""Nothing silently accepted (issue #18): each refusal a ParameterError, exit 2, no file."""
+"""Nothing silently accepted (issue #18): temporaries a kill leaves, repeated YAML keys,
+parameters a scene does not use, resolutions below what a scene represents, threads
+beyond the cores, a high Mach number, which parameter a step-count refusal names, and
+several pairs per --set. Every refusal: ParameterError, exit 2, nothing written."""
 import os
 import signal
 import socket
@@ -264,3 +267,27 @@ def test_sph_run_warns_of_a_high_mach_number():
         ds = sph.run(case)
     speed = np.sqrt(ds["velocity_x"][-1] ** 2 + ds["velocity_y"][-1] ** 2).max()
     assert float(ds["max_mach_number"][-1]) == pytest.approx(float(speed) / ds.attrs["c0"])
+
+
+# --------------------------------------------------------------------------- step refusals
+@pytest.mark.parametrize("given,name", [
+    (dict(body_force=1e6), "body_force"),
+    (dict(diameter=1e-7), "diameter"),
+    (dict(v0=1000.0), "v0"),
+    (dict(viscosity=1.0), "viscosity"),
+    (dict(smoothing_length=1e-9), "smoothing_length"),
+    (dict(dt_factor=1e-6), "dt_factor"),
+    (dict(t_end=1e4, output_interval=1.0, max_steps=1e6), "t_end"),
+])
+def test_a_step_count_refusal_names_the_parameter_that_drives_it(given, name):
+    # as in a pipeline config, output_interval is always given
+    error = refused({"output_interval": 0.01, **given})
+    assert error.name == name and "max_steps" in str(error), str(error)
+
+
+def test_the_pipeline_names_the_driving_grid_key(tmp_path):
+    config = {"studies": {"fast": {"grid": {"body_force": [1e6]},
+                                   "fixed": {"t_end": 0.6, "output_interval": 0.01}}},
+              "max_memory_mb": 1e6}
+    with pytest.raises(study.ConfigError, match=r"key 'grid\.body_force' has value 1000000"):
+        study.check_config(config)
