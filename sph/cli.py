@@ -12,7 +12,8 @@ from pathlib import Path
 
 import yaml
 
-from .params import SCENES, ParameterError, ParameterWarning, describe, json_schema
+from .params import (SCENES, ParameterError, ParameterWarning, describe, json_schema,
+                     validate)
 
 
 class ProgressPrinter:
@@ -137,13 +138,15 @@ def _raise_interrupted(signum, frame):
 
 
 def command_run(args) -> int:
-    from . import budget, io, plan, run
+    from . import io
 
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, _raise_interrupted)
     try:
         io.check_output_path(args.out)
         params = load_params(args.params, args.set)
+        validate(params)  # the solver (numba) is imported only for a valid case
+        from . import budget, plan, run
         info = budget.check_feasible(plan(params))
     except ParameterError as error:
         print(f"error: {error}", file=sys.stderr)

@@ -11,12 +11,15 @@ import stat
 import tempfile
 import threading
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from . import __version__
 from .params import PARAMETERS, ParameterError
+
+if TYPE_CHECKING:  # imported where used: a refused case exits before paying for xarray
+    import xarray as xr
 
 # name: (dims, units, long_name); "profile" is renamed to the scene's profile coordinate
 AXES = "xyz"
@@ -97,6 +100,8 @@ def to_dataset(records, snapshots, scene, params, derived) -> xr.Dataset:
                                 {"units": "m", "long_name": profile.long_name})
     for name, (units, long_name) in scene.extra_variables.items():
         variables[name] = (("time",), series(name), {"units": units, "long_name": long_name})
+    import xarray as xr
+
     ds = xr.Dataset(variables, coords=coords)
     ds.attrs.update({name: attribute(params[name]) for name in PARAMETERS if name in params})
     ds.attrs.update({name: attribute(value) for name, value in derived.items()})
@@ -286,5 +291,7 @@ def _umask() -> int:
 
 
 def read_dataset(path) -> xr.Dataset:
+    import xarray as xr
+
     with xr.open_dataset(path, engine="netcdf4") as ds:
         return ds.load()

@@ -5,7 +5,8 @@ the parameters, cheap: no particle arrays), ``build(p)`` (a :class:`Scene`
 with particles, per-wall-particle data, forcing, the exact solution and what to
 measure) and ``IGNORED``, the parameters it does not use (name -> what it has
 instead), which :func:`geometry` refuses unless they are at their defaults. The
-solver core reads only the :class:`Scene`; it knows no geometry.
+solver core reads only the :class:`Scene`; it knows no geometry. The exact solutions
+(sph.analytic, scipy) are imported in ``build``: planning, and refusing, needs none.
 """
 from __future__ import annotations
 

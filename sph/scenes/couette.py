@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..analytic import couette as exact_solution
 from ..params import ParameterError
 from . import Scene, channel
 
@@ -28,6 +27,8 @@ def geometry(p: dict) -> dict:
 
 
 def build(p: dict) -> Scene:
+    from ..analytic import couette as exact_solution
+
     g = geometry(p)
     d, nu, speed = p["diameter"] / 2, p["viscosity"], p["v0"]
     arrays = channel.assemble(p, g, channel.walls(p, g, top_velocity=(speed, 0.0)))

@@ -14,7 +14,6 @@ import math
 
 import numpy as np
 
-from ..analytic import pipe as exact_solution
 from . import Profile, Scene, layout
 
 EXACT_SOURCE = "start-up pipe flow, Bessel series (e.g. Batchelor 1967, sect. 4.3; Szymanski 1932)"
@@ -90,6 +89,8 @@ def _rings(radii, dx, along, inner_edge):
 
 
 def build(p: dict) -> Scene:
+    from ..analytic import pipe as exact_solution
+
     g = geometry(p)
     dx, radius, nu, h = g["dx"], p["diameter"] / 2, p["viscosity"], g["h"]
     force = g["body_force"][0]

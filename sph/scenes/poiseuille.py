@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..analytic import poiseuille_velocity
 from . import Scene, channel
 
 EXACT_SOURCE = "Morris, Fox & Zhu 1997 eq. 23 (thesis eq. 1.47 with its (2n+1)^3 restored)"
@@ -35,6 +34,8 @@ def geometry(p: dict) -> dict:
 
 
 def build(p: dict) -> Scene:
+    from ..analytic import poiseuille_velocity
+
     g = geometry(p)
     d, nu, force = p["diameter"] / 2, p["viscosity"], g["body_force"][0]
     arrays = channel.assemble(p, g, channel.walls(p, g))

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..analytic import taylor_green as exact_solution
 from ..params import ParameterError
 from . import Scene, layout
 
@@ -58,6 +57,8 @@ def geometry(p: dict) -> dict:
 
 
 def build(p: dict) -> Scene:
+    from ..analytic import taylor_green as exact_solution
+
     g = geometry(p)
     dx, side, nu, v0 = g["dx"], g["segment_length"], p["viscosity"], p["v0"]
     across = g["particles_across"]
