@@ -184,6 +184,14 @@ def test_a_parameter_the_scene_does_not_use_is_refused(params, name):
     assert f"does not use {name}" in str(error) and "(its default)" in str(error)
 
 
+@pytest.mark.parametrize("scene", ["pipe", "taylor_green"])
+def test_a_layout_the_scene_does_not_build_is_refused(scene):
+    # both built a lattice for the thesis's box layouts without a word
+    error = refused(dict(scene=scene, layout="box_symmetric"))
+    assert error.name == "layout" and "one of lattice, random" in str(error)
+    sph.plan(dict(scene=scene, layout="random"))
+
+
 def test_unused_parameters_at_their_defaults_are_not_recorded_as_applied(tmp_path):
     out = tmp_path / "tg.nc"
     result = cli("run", "--quiet", "--out", str(out), "--set", "scene=taylor_green",

@@ -4,7 +4,8 @@ A scene module provides ``geometry(p)`` (sizes, forcing and reference speed from
 the parameters, cheap: no particle arrays), ``build(p)`` (a :class:`Scene`
 with particles, per-wall-particle data, forcing, the exact solution and what to
 measure) and ``IGNORED``, the parameters it does not use (name -> what it has
-instead), which :func:`geometry` refuses unless they are at their defaults. The
+instead), which :func:`geometry` refuses unless they are at their defaults (and
+``LAYOUTS``, if it builds only some of the layouts). The
 solver core reads only the :class:`Scene`; it knows no geometry. The exact solutions
 (sph.analytic, scipy) are imported in ``build``: planning, and refusing, needs none.
 """
@@ -88,10 +89,15 @@ WALL_PARAMETERS = ("wall_velocity", "wall_layers")
 def geometry(p: dict) -> dict:
     """Cheap sizes of the case (no particle arrays), with ``unused_parameters``: those
     the scene module declares in ``IGNORED`` and, in a case without wall particles,
-    WALL_PARAMETERS. Refuses any of them set to another value than its default."""
+    WALL_PARAMETERS. Refuses any of them set to another value than its default, and a
+    layout the scene does not build."""
     scene = module(p["scene"])
     unused = dict(getattr(scene, "IGNORED", {}))
     _refuse_unused(p, unused)
+    layouts = getattr(scene, "LAYOUTS", PARAMETERS["layout"].choices)
+    if p["layout"] not in layouts:
+        raise ParameterError("layout", p["layout"], f"one of {', '.join(layouts)} for scene "
+                             f"{p['scene']} (the box layouts are the planar channel's)")
     g = scene.geometry(p)
     if g["wall_particles"] == 0:
         walls = {name: "this case has no wall particles" for name in WALL_PARAMETERS

@@ -19,6 +19,7 @@ from . import Profile, Scene, layout
 EXACT_SOURCE = "start-up pipe flow, Bessel series (e.g. Batchelor 1967, sect. 4.3; Szymanski 1932)"
 IGNORED = {"walls": "its wall is always there; walls: false is the planar channel's "
                     "periodic box"}  # sph.scenes.geometry
+LAYOUTS = ("lattice", "random")  # it builds no box layout
 
 
 def body_force(p: dict) -> float:

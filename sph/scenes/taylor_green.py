@@ -22,6 +22,7 @@ IGNORED = {  # parameter -> what the vortex has instead (sph.scenes.geometry)
     "forcing": "it has no body force",
     "profile_bins": "it bins no profile; error_decay and error_l1_speed measure the field",
 }
+LAYOUTS = ("lattice", "random")  # it builds no box layout
 H_OVER_DX = {"quintic": 1.3, "gaussian": 1.3, "quadratic": 1.95, "cubic": 1.95,
              "wendland": 1.95}  # support radius 3.9 dx for every kernel
 
