@@ -7,11 +7,13 @@ import os
 import signal
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import yaml
 
-from .params import SCENES, ParameterError, describe, json_schema
+from .params import (SCENES, ParameterError, ParameterWarning, describe, json_schema,
+                     validate)
 
 
 class ProgressPrinter:
@@ -53,14 +55,55 @@ def parse_assignments(items: list[str]) -> dict:
     return values
 
 
+class DuplicateKeyError(yaml.constructor.ConstructorError):
+    """A key given twice in one YAML mapping; ``key``, ``lines`` (first, again)."""
+
+    def __init__(self, key, lines, node_mark, key_mark):
+        self.key, self.lines = key, lines
+        super().__init__("while constructing a mapping", node_mark,
+                         f"key {key!r} appears twice (lines {lines[0]} and {lines[1]})",
+                         key_mark)
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """yaml.SafeLoader that refuses a key given twice in one mapping (PyYAML keeps the
+    last value without a word). A key that overrides one merged in with ``<<`` is fine."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            first = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                line = key_node.start_mark.line + 1
+                try:
+                    if key in first:
+                        raise DuplicateKeyError(key, (first[key], line), node.start_mark,
+                                                key_node.start_mark)
+                    first[key] = line
+                except TypeError:  # an unhashable key: PyYAML's own error follows
+                    pass
+        return super().construct_mapping(node, deep)
+
+
+def safe_load_unique(text: str):
+    """yaml.safe_load, except that a key twice in one mapping raises DuplicateKeyError."""
+    return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader
+
+
 def load_params(path: str | None, assignments: list[str]) -> dict:
     params = {}
     if path:
         try:
-            loaded = yaml.safe_load(Path(path).read_text()) or {}
+            loaded = safe_load_unique(Path(path).read_text()) or {}
         except OSError as error:
             raise ParameterError("--params", path, f"a readable YAML file ({error.strerror})"
                                  ) from None
+        except DuplicateKeyError as error:
+            raise ParameterError("--params", path, f"a YAML file that sets each parameter "
+                                 f"once: {error.key!r} is set at lines {error.lines[0]} and "
+                                 f"{error.lines[1]}") from None
         except yaml.YAMLError as error:
             raise ParameterError("--params", path, f"valid YAML; {_yaml_problem(error)}"
                                  ) from None
@@ -95,13 +138,15 @@ def _raise_interrupted(signum, frame):
 
 
 def command_run(args) -> int:
-    from . import budget, io, plan, run
+    from . import io
 
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, _raise_interrupted)
     try:
         io.check_output_path(args.out)
         params = load_params(args.params, args.set)
+        validate(params)  # the solver (numba) is imported only for a valid case
+        from . import budget, plan, run
         info = budget.check_feasible(plan(params))
     except ParameterError as error:
         print(f"error: {error}", file=sys.stderr)
@@ -110,12 +155,22 @@ def command_run(args) -> int:
     print(f"[sph] {p['scene']} kernel={p['kernel']} fluid={info['fluid_particles']} "
           f"wall={info['wall_particles']} dt={info['dt']:.3g} s steps={info['steps']}",
           file=sys.stderr, flush=True)
-    ds = run(params, progress=None if args.quiet else ProgressPrinter(args.progress_seconds))
+    with warnings.catch_warnings():  # run() warns of threads beyond the cores, a high Mach number
+        warnings.showwarning = _show_parameter_warning
+        ds = run(params, progress=None if args.quiet else ProgressPrinter(args.progress_seconds))
     io.write_dataset(ds, args.out)
     print(f"[sph] {ds.attrs['status']} in {ds.attrs['wall_seconds']:.1f} s -> {args.out}"
           + (f" ({ds.attrs['divergence_reason']} at t = {ds.attrs['divergence_time']:.4g} s)"
              if ds.attrs["status"] == "diverged" else ""), file=sys.stderr)
     return 0
+
+
+def _show_parameter_warning(message, category, *args, _shown=warnings.showwarning, **kwargs):
+    """A ParameterWarning as one line, ``warning: ...``; others as Python shows them."""
+    if issubclass(category, ParameterWarning):
+        print(f"warning: {message}", file=sys.stderr, flush=True)
+    else:
+        _shown(message, category, *args, **kwargs)
 
 
 def command_params(args) -> int:
@@ -155,8 +210,9 @@ def main(argv=None) -> int:
     run_parser = sub.add_parser("run", help="simulate one case and write its netCDF file")
     run_parser.add_argument("--out", required=True, help="output netCDF path")
     run_parser.add_argument("--params", help="YAML file of parameters")
-    run_parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                            help="set one parameter (repeatable; overrides --params)")
+    run_parser.add_argument("--set", action="extend", nargs="+", default=[],
+                            metavar="KEY=VALUE", help="set parameters (--set a=1 b=2; "
+                            "repeatable; overrides --params)")
     run_parser.add_argument("--quiet", action="store_true", help="no progress lines")
     run_parser.add_argument("--progress-seconds", type=float, default=5.0,
                             help="seconds between progress lines (default 5)")

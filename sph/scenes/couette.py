@@ -8,18 +8,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..analytic import couette as exact_solution
 from ..params import ParameterError
 from . import Scene, channel
 
 EXACT_SOURCE = "Morris, Fox & Zhu 1997 eq. 22 (start-up Couette flow)"
+IGNORED = {"forcing": "it has no body force: the moving wall drives it"}  # sph.scenes.geometry
 
 
 def geometry(p: dict) -> dict:
     if not p["walls"]:
         raise ParameterError("walls", False, "true for scene couette (the moving wall drives it)")
-    if p["forcing"] != "v0":
-        raise ParameterError("forcing", p["forcing"], "v0 for scene couette (it has no body force)")
     if p["body_force"] not in (None, 0.0):
         raise ParameterError("body_force", p["body_force"], "null or 0 for scene couette "
                              "(driven by the moving wall alone)")
@@ -29,6 +27,8 @@ def geometry(p: dict) -> dict:
 
 
 def build(p: dict) -> Scene:
+    from ..analytic import couette as exact_solution
+
     g = geometry(p)
     d, nu, speed = p["diameter"] / 2, p["viscosity"], p["v0"]
     arrays = channel.assemble(p, g, channel.walls(p, g, top_velocity=(speed, 0.0)))

@@ -14,10 +14,12 @@ import math
 
 import numpy as np
 
-from ..analytic import pipe as exact_solution
 from . import Profile, Scene, layout
 
 EXACT_SOURCE = "start-up pipe flow, Bessel series (e.g. Batchelor 1967, sect. 4.3; Szymanski 1932)"
+IGNORED = {"walls": "its wall is always there; walls: false is the planar channel's "
+                    "periodic box"}  # sph.scenes.geometry
+LAYOUTS = ("lattice", "random")  # it builds no box layout
 
 
 def body_force(p: dict) -> float:
@@ -58,6 +60,7 @@ def geometry(p: dict) -> dict:
     dx, radius = g["dx"], p["diameter"] / 2
     per_layer = int(ring_counts(ring_radii(g["particles_across"], dx), dx).sum())
     along = layout.periodic_cells(q, g)
+    layout.check_resolution(p, g)
     layers = layout.wall_layers(p, g)
     wall_radii = radius + (np.arange(layers) + 0.5) * dx
     wall_per_layer = int(ring_counts(wall_radii, dx).sum())
@@ -87,6 +90,8 @@ def _rings(radii, dx, along, inner_edge):
 
 
 def build(p: dict) -> Scene:
+    from ..analytic import pipe as exact_solution
+
     g = geometry(p)
     dx, radius, nu, h = g["dx"], p["diameter"] / 2, p["viscosity"], g["h"]
     force = g["body_force"][0]
