@@ -69,12 +69,10 @@ def check_lengths(p: dict[str, Any]) -> None:
 
 
 def step_count(p: dict[str, Any], dt_max: float) -> float:
-    """Output times x steps per output in floating point (inf if the step underflows)."""
-    interval = p["output_interval"]
-    outputs = math.floor(p["t_end"] / interval * (1 + 1e-12))
-    per_output = max(1.0, math.ceil(interval / dt_max * (1 - 1e-12))) if dt_max > 0 and \
-        math.isfinite(interval / dt_max) else math.inf
-    return outputs * per_output
+    """Steps of dt_max to reach t_end, in floating point (inf if the step underflows)."""
+    if not (dt_max > 0 and math.isfinite(p["t_end"] / dt_max)):
+        return math.inf
+    return float(math.ceil(p["t_end"] / dt_max * (1 - 1e-12)))
 
 
 #: given parameters that can drive the step count (a tie names the first)
@@ -89,29 +87,24 @@ def check_steps(params: dict[str, Any], p: dict[str, Any], dt_max: float,
     exceeds ``max_steps``. ``params`` are the given ones; the refusal names the one
     whose default would cut the count most (``steps_of(params)``: the count of other
     parameters), else the first given of the spacing's and the step's parameters."""
-    interval, t_end, limit = p["output_interval"], p["t_end"], p["max_steps"]
+    t_end, limit = p["t_end"], p["max_steps"]
     steps = step_count(p, dt_max)
     if steps <= limit:
         return steps
-    outputs = math.floor(t_end / interval * (1 + 1e-12))
-    per_output = steps / outputs
-    driver = None if outputs > limit else _step_driver(params, steps, steps_of)
-    if outputs > limit:
-        name, fits = "output_interval", f"output_interval >= {t_end / limit:.3g} s"
-    else:
-        name = driver[0] if driver else _first_given(
-            params, ("dt_factor", "smoothing_length", "diameter", "particles_across",
-                     "particles", "h_over_dx", "t_end", "output_interval"), "dt_factor")
-        fits = (f"t_end <= {limit * interval / per_output:.3g} s at this step, or a time step "
-                f"{steps / limit:.3g} x larger" if math.isfinite(steps) else
-                "a time step that does not underflow")
+    driver = _step_driver(params, steps, steps_of)
+    name = driver[0] if driver else _first_given(
+        params, ("dt_factor", "smoothing_length", "diameter", "particles_across",
+                 "particles", "h_over_dx", "t_end"), "dt_factor")
+    fits = (f"t_end <= {limit * dt_max:.3g} s at this step, or a time step "
+            f"{steps / limit:.3g} x larger" if math.isfinite(steps) else
+            "a time step that does not underflow")
     cause = (f"{name} (at its default, {json.dumps(PARAMETERS[name].default)}, the case "
              f"needs {driver[1]:.3g} steps)" if driver else
              f"{STEP_PARAMETERS} (the stable step shrinks with the spacing and h)")
     raise ParameterError(name, params.get(name, p.get(name)),
                          f"a case of at most max_steps = {limit:.3g} steps; this one needs "
-                         f"{steps:.3g} ({outputs:.3g} outputs x {per_output:.3g} steps of "
-                         f"dt <= {dt_max:.3g} s). The count is driven by {cause}; what fits: "
+                         f"{steps:.3g} steps of dt = {dt_max:.3g} s to t_end = {t_end:g} s. "
+                         f"The count is driven by {cause}; what fits: "
                          f"{fits} (or raise max_steps, at most 1e9)")
 
 

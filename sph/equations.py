@@ -145,10 +145,10 @@ EquationOfState = namedtuple("EquationOfState", "rho0 c0 gamma tait p_background
 #: eta^2 (m^2), the body force per axis, Monaghan's alpha (with c0), the density
 #: diffusion's 2 delta h c0 and the smoothing correction's c (m^2; 0 = off)
 Model = namedtuple("Model", "nu eta2 force alpha c0 diffusion_scale smoothing_c")
-#: what a force pass writes per fluid particle: the acceleration, the Laplacian's second
-#: moment (for the next correction), the tensor form's fourth moments, nu L_h u (the
-#: smoothing correction's) and the density gradient (Antuono's); unused ones have one row
-Rates = namedtuple("Rates", "acc moment fourth viscous grad_rho")
+#: what a force pass writes per fluid particle: the acceleration, and for the next pass the
+#: Laplacian correction of this configuration (trace, or the tensor form's C), nu L_h u
+#: (the smoothing correction's) and the density gradient (Antuono's); unused ones have one row
+Rates = namedtuple("Rates", "acc correction tensor viscous grad_rho")
 
 
 @njit(cache=True, inline="always")
@@ -161,11 +161,16 @@ def state(a, rho, p, inv_rho, p_over_rho2, eos):
 
 
 @njit(parallel=True, cache=True, fastmath=PAIR_MATH)
-def summation_density(particles, pairs, smoothing):
-    """rho_a = sum_b m_b W_ab over the fluid, self term included (Monaghan 1992)."""
+def summation_density(particles, pairs, smoothing, eos):
+    """rho_a = sum_b m_b W_ab over the fluid, self term included (Monaghan 1992), then the
+    equation of state (one parallel region: on small cases its start costs as much as the
+    sum)."""
     pos = particles.pos
     mass = particles.mass
     rho = particles.rho
+    p = particles.p
+    inv_rho = particles.inv_rho
+    p_over_rho2 = particles.p_over_rho2
     offsets = pairs.offsets
     neighbours = pairs.neighbours
     code = smoothing.code
@@ -183,6 +188,7 @@ def summation_density(particles, pairs, smoothing):
             if not outside(code, q, support):
                 total += mass[b] * shape(code, q)
         rho[a] = norm * total
+        state(a, rho, p, inv_rho, p_over_rho2, eos)
 
 
 @njit(parallel=True, cache=True)
@@ -364,12 +370,13 @@ def accelerations(particles, pairs, walls, smoothing, model, correction, rates, 
     (Morris, Fox & Zhu 1997, eq. 8), with mu = rho nu so the fluid has exactly nu; for a
     wall neighbour v_ab is the wall model's (wall_difference).
     Laplacian correction: the viscous pair term is scaled by (c_a + c_b)/2 (c_a for a wall
-    neighbour), where c = ``correction`` and moment_a = sum_b V_b (-r dW/dr) r^2/(r^2+eta^2)
-    / dim, written to rates.moment, is 1 for an exact quadrature of the kernel (the trace of
-    the Laplacian renormalisation of Fatehi & Manzari 2011); all ones switch it off.
+    neighbour), where c = ``correction``; this configuration's c_a = 1 / moment_a,
+    moment_a = sum_b V_b (-r dW/dr) r^2/(r^2+eta^2) / dim (1 for an exact quadrature of the
+    kernel: the trace of the Laplacian renormalisation of Fatehi & Manzari 2011), goes to
+    rates.correction; all ones switch the correction off.
     Tensor form (2D, ``tensor``): c_a is r_hat . C_a r_hat, with C_a the symmetric 2 x 2
     matrix that makes sum_b V_b (-r dW/dr)/(r^2+eta^2) (r_hat . C_a r_hat) r_ab r_ab the
-    identity (tensor_correction, from the fourth moments written to rates.fourth), so the
+    identity (tensor_from_moments; this configuration's goes to rates.tensor), so the
     operator is exact for every quadratic field, not only in the trace.
     Smoothing correction (``viscous_prev``, fluid pairs only): the kernel Laplacian L_h has
     the symbol -k^2 (1 - c k^2 + O(h^4)), so L = L_h - c L_h^2 to fourth order; the viscous
@@ -404,8 +411,8 @@ def accelerations(particles, pairs, walls, smoothing, model, correction, rates, 
     diffusion_scale = model.diffusion_scale
     smoothing_c = model.smoothing_c
     acc = rates.acc
-    moment = rates.moment
-    fourth_out = rates.fourth
+    correction_out = rates.correction
+    tensor_out = rates.tensor
     viscous_out = rates.viscous
     grad_rho_out = rates.grad_rho
     norm = kernel_norm(smoothing.sigma, h, periods) / h
@@ -535,13 +542,10 @@ def accelerations(particles, pairs, walls, smoothing, model, correction, rates, 
             viscous_out[a, 1] = ly
             if three:
                 viscous_out[a, 2] = lz
-        moment[a] = inv_dim * second_moment
         if tensor is not None:
-            fourth_out[a, 0] = t0
-            fourth_out[a, 1] = t1
-            fourth_out[a, 2] = t2
-            fourth_out[a, 3] = t3
-            fourth_out[a, 4] = t4
+            tensor_from_moments(t0, t1, t2, t3, t4, a, tensor_out)
+        else:
+            correction_out[a] = 1.0 / (inv_dim * second_moment)
         if drho is not None:
             drho[a] = rate + diffusion_scale * diffusion
             if grad_rho_prev is not None:
@@ -557,25 +561,23 @@ def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):
             + a02 * (a10 * a21 - a11 * a20))
 
 
-@njit(parallel=True, cache=True)
-def tensor_correction(fourth, n_fluid, tensor):
+@njit(cache=True, inline="always")
+def tensor_from_moments(t0, t1, t2, t3, t4, a, tensor):
     """C_a = (c_xx, c_xy, c_yy) with sum_b w_ab (r_hat . C_a r_hat) r_ab r_ab = I, from the
-    fourth moments T_k = sum_b w_ab r^2 x^(4-k) y^k / r^4 (k = 0..4) that accelerations
-    writes: [[T0, 2 T1, T2], [T1, 2 T2, T3], [T2, 2 T3, T4]] C = (1, 0, 1) by Cramer's
-    rule; the isotropic 2 / (T0 + 2 T2 + T4) (the trace correction) where it is singular."""
-    for a in prange(n_fluid):
-        t0, t1, t2, t3, t4 = (fourth[a, 0], fourth[a, 1], fourth[a, 2], fourth[a, 3], fourth[a, 4])
-        det = _det3(t0, 2.0 * t1, t2, t1, 2.0 * t2, t3, t2, 2.0 * t3, t4)
-        trace = t0 + 2.0 * t2 + t4
-        if trace > 0.0 and abs(det) > 1e-6 * trace * trace * trace:
-            tensor[a, 0] = _det3(1.0, 2.0 * t1, t2, 0.0, 2.0 * t2, t3, 1.0, 2.0 * t3, t4) / det
-            tensor[a, 1] = _det3(t0, 1.0, t2, t1, 0.0, t3, t2, 1.0, t4) / det
-            tensor[a, 2] = _det3(t0, 2.0 * t1, 1.0, t1, 2.0 * t2, 0.0, t2, 2.0 * t3, 1.0) / det
-        else:
-            c = 2.0 / trace if trace > 0.0 else 1.0
-            tensor[a, 0] = c
-            tensor[a, 1] = 0.0
-            tensor[a, 2] = c
+    fourth moments T_k = sum_b w_ab r^2 x^(4-k) y^k / r^4 (k = 0..4):
+    [[T0, 2 T1, T2], [T1, 2 T2, T3], [T2, 2 T3, T4]] C = (1, 0, 1) by Cramer's rule; the
+    isotropic 2 / (T0 + 2 T2 + T4) (the trace correction) where it is singular."""
+    det = _det3(t0, 2.0 * t1, t2, t1, 2.0 * t2, t3, t2, 2.0 * t3, t4)
+    trace = t0 + 2.0 * t2 + t4
+    if trace > 0.0 and abs(det) > 1e-6 * trace * trace * trace:
+        tensor[a, 0] = _det3(1.0, 2.0 * t1, t2, 0.0, 2.0 * t2, t3, 1.0, 2.0 * t3, t4) / det
+        tensor[a, 1] = _det3(t0, 1.0, t2, t1, 0.0, t3, t2, 1.0, t4) / det
+        tensor[a, 2] = _det3(t0, 2.0 * t1, 1.0, t1, 2.0 * t2, 0.0, t2, 2.0 * t3, 1.0) / det
+    else:
+        c = 2.0 / trace if trace > 0.0 else 1.0
+        tensor[a, 0] = c
+        tensor[a, 1] = 0.0
+        tensor[a, 2] = c
 
 
 @njit(cache=True)

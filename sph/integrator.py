@@ -64,9 +64,7 @@ class System:
     wall_model: int  # equations.MIRROR, LINEAR or QUADRATIC
     skin: float  # m
     corrected: bool  # Laplacian correction of the viscous term
-    shift_coefficient: float = 0.0  # A of the shifting diffusivity D = A h U dt (0 = off)
-    shift_speed: float = 0.0  # U, the reference speed of the shifting diffusivity
-    shift_interval: int = 1  # shift every this many steps, by the displacement of as many
+    shift_diffusivity: float = 0.0  # K of the shift velocity -K grad C, m^2/s (0 = no shifting)
     delta: float = 0.0  # density diffusion coefficient (continuity density; 0 = off)
     dx: float = 0.0  # mean particle spacing, m
     antuono: bool = False  # density diffusion with Antuono et al. 2010's gradient term
@@ -84,32 +82,45 @@ class System:
 
     def __post_init__(self):
         n, dim = self.pos.shape
+        fluid = self.n_fluid
         self.acc = np.zeros((n, dim))
         self.vforce = self.vel.copy()
         self.p = np.zeros(n)
         self.drho = np.zeros(n)
         self.drho_previous = None  # drho/dt of the previous step (the trapezoidal density)
         self.correction = np.ones(n)
-        # C_a of the tensor correction (c_xx, c_xy, c_yy) and the fourth moments behind it
-        rows = self.n_fluid if self.tensor_corrected else 1
-        self.tensor = np.tile(np.array([1.0, 0.0, 1.0]), (rows, 1))
-        self.fourth = np.zeros((rows, 5))
-        self.moment = np.ones(n)
+        self.moment = np.ones(fluid)  # the uncorrected run's scratch for rates.correction
         self.inv_rho = 1.0 / self.rho
         self.p_over_rho2 = np.zeros(n)
         self.periods = tuple(float(x) for x in self.periods)
         self.force = tuple(float(x) for x in self.force)
-        self.shift = np.zeros((self.n_fluid, dim))
+        # What a force pass yields for the next one (the Laplacian correction, the
+        # smoothing correction's nu L_h u, Antuono's density gradient) is handed on as the
+        # linear extrapolation of its last two values, so that the next pass, at positions
+        # one step on, sees it to O(dt^2): a one-step-old value makes the step first order
+        # wherever particles move relative to each other.
+        self.lagged = {}
+        if self.corrected and not self.tensor_corrected:
+            self.lagged["correction"] = Extrapolated(self.correction[:fluid])
+        # C_a of the tensor correction (c_xx, c_xy, c_yy)
+        rows = fluid if self.tensor_corrected else 1
+        self.tensor = np.tile(np.array([1.0, 0.0, 1.0]), (rows, 1))
+        if self.tensor_corrected:
+            self.lagged["tensor"] = Extrapolated(self.tensor)
+        self.viscous = np.zeros((fluid if self.smoothing_c > 0.0 else 1, dim))
+        if self.smoothing_c > 0.0:
+            self.lagged["viscous"] = Extrapolated(self.viscous)
+        self.grad_rho = np.zeros((fluid if self.antuono else 1, dim))
+        if self.antuono:
+            self.lagged["grad_rho"] = Extrapolated(self.grad_rho)
+        shifting = self.shift_diffusivity > 0.0
         # concentration gradient, grad u and grad rho of the shift (row per particle)
-        self.shift_sums = np.zeros((self.n_fluid if self.shift_coefficient > 0.0 else 1,
-                                    2 * dim + dim * dim))
+        self.shift_sums = np.zeros((fluid if shifting else 1, 2 * dim + dim * dim))
         self.w_dx = regularisation.kernel_at_spacing(self, self.dx) if self.dx > 0 else 1.0
-        self.shift_du = np.zeros((self.n_fluid, dim))
-        self.shift_drho = np.zeros(self.n_fluid)
-        self.viscous = np.zeros((self.n_fluid if self.smoothing_c > 0.0 else 1, dim))
-        self.viscous_next = np.zeros_like(self.viscous)
-        self.grad_rho = np.zeros((self.n_fluid if self.antuono else 1, dim))
-        self.grad_rho_next = np.zeros_like(self.grad_rho)
+        # the shift velocity dv and the rates (grad u) . dv, (grad rho) . dv it implies
+        self.shift_velocity = np.zeros((fluid if shifting else 1, dim))
+        self.shift_du = np.zeros_like(self.shift_velocity)
+        self.shift_drho = np.zeros(len(self.shift_velocity))
 
     @property
     def n_total(self) -> int:
@@ -156,15 +167,20 @@ class System:
         positions and the force velocity ``vforce``."""
         particles, pairs, smoothing, eos = self.particles(), self.pairs(), self.smoothing(), self.eos()
         if self.summation:
-            equations.summation_density(particles, pairs, smoothing)
+            equations.summation_density(particles, pairs, smoothing, eos)
             self.calls["summation_density"] += 1
-        equations.equation_of_state(particles, eos)
+        else:
+            equations.equation_of_state(particles, eos)
         walls = self.walls()
         if self.n_total > self.n_fluid:
             equations.extrapolate_walls(particles, pairs, walls, smoothing, eos, self.force)
             self.calls["extrapolate_walls"] += 1
-        rates = equations.Rates(self.acc, self.moment, self.fourth, self.viscous_next,
-                                self.grad_rho_next)
+        lagged = self.lagged
+        rates = equations.Rates(
+            self.acc, lagged["correction"].latest if "correction" in lagged else self.moment,
+            lagged["tensor"].latest if self.tensor_corrected else self.tensor,
+            lagged["viscous"].latest if self.smoothing_c > 0.0 else self.viscous,
+            lagged["grad_rho"].latest if self.antuono else self.grad_rho)
         equations.accelerations(
             particles, pairs, walls, smoothing, self.model(), self.correction, rates,
             drho=None if self.summation else self.drho,
@@ -176,14 +192,8 @@ class System:
             self.calls["continuity_rate"] += 1  # fused into the acceleration pass
             if self.delta > 0.0:
                 self.calls["density_diffusion"] += 1
-            if self.antuono:
-                self.grad_rho, self.grad_rho_next = self.grad_rho_next, self.grad_rho
-        if self.smoothing_c > 0.0:
-            self.viscous, self.viscous_next = self.viscous_next, self.viscous
-        if self.tensor_corrected:
-            equations.tensor_correction(self.fourth, self.n_fluid, self.tensor)
-        elif self.corrected:
-            np.divide(1.0, self.moment[: self.n_fluid], out=self.correction[: self.n_fluid])
+        for quantity in lagged.values():
+            quantity.hand_on()
 
     def step(self, dt):
         """One kick-drift-kick step whose forces see the predicted end-of-step velocity
@@ -191,21 +201,21 @@ class System:
         trapezoidal rule v_{n+1} = v_n + dt (a_n + a_{n+1}) / 2, second order also for the
         viscous term (plain KDK evaluates it at the half-step velocity and is first order
         there). Reusing a_n makes it a two-step scheme, stable for |lambda| dt <= 1 (half
-        Heun's limit; the kernels' default dt_factor respect it, sph.kernels)."""
+        Heun's limit; the kernels' default dt_factor respect it, sph.kernels).
+
+        Shifting (shift_particles) comes between the drift and the force pass, so that the
+        forces see the shifted state. A continuity density follows the velocity's rule:
+        the forces see rho_n + dt D_n, their pass gives D_{n+1}, then
+        rho_{n+1} = rho_n + dt (D_n + D_{n+1}) / 2 (one pair pass for both)."""
         n = self.n_fluid
         moved = equations.kick_drift(self.pos, self.vel, self.vforce, self.acc, n, dt,
                                      self.periods, self.nlist.reference)
         if moved >= 0.5 * self.skin:
             self.update_neighbours()
         self.steps_taken += 1
-        if self.shifts_at(self.steps_taken):
-            self.shift_particles(dt * self.shift_interval)
+        if self.shift_diffusivity > 0.0:
+            self.shift_particles(dt)
         if not self.summation:
-            # continuity density: the forces see the predicted rho_n + dt D_n (as they see
-            # v_n + dt a_n), their pass gives D_{n+1}, and then the trapezoidal rule like the
-            # velocity's: rho_{n+1} = rho_n + dt (D_n + D_{n+1}) / 2. (The rate at x_{n+1}
-            # with v_{n+1/2} alone is first order in dt: at Re 100 it was most of the
-            # vortex's decay error at 32 across.) One pair pass instead of two.
             if self.drho_previous is None:
                 self.drho_previous = self.drho[:n].copy()
             rho_n = self.rho[:n].copy()
@@ -217,35 +227,27 @@ class System:
             equations.equation_of_state(self.particles(), self.eos())
         equations.kick(self.vel, self.acc, n, 0.5 * dt)
 
-    def shifts_at(self, step: int) -> bool:
-        return self.shift_coefficient > 0.0 and step % self.shift_interval == 0
-
     def shift_particles(self, dt):
-        """delta-plus shifting with D = A h U dt and the Taylor correction of the velocity
-        (and of a continuity density), see sph.regularisation; before the force pass, so
-        that it sees the shifted state (sums taken from the previous force pass instead,
-        one step old, raised the vortex's errors by 30-70 %). With the smoothing correction
-        on (its nu L_h u at hand) the velocity's correction is second order."""
-        n, nl = self.n_fluid, self.nlist
-        coefficient = self.shift_coefficient * self.h * self.shift_speed * dt
-        regularisation.shift_sums(self.pos, self.vforce, self.rho, self.mass, n, nl.offsets,
-                                  nl.neighbours, *self._common(), self.w_dx, self.shift_sums)
-        regularisation.shift_from_sums(self.pos, self.shift_sums, n, nl.offsets, nl.neighbours,
-                                       self.wall_normal, self.wall_distance, self.periods,
-                                       coefficient, 0.05 * self.dx, self.shift, self.shift_du,
-                                       self.shift_drho)
-        if self.smoothing_c > 0.0:
-            # second-order Taylor term 1/2 dr dr : grad grad u, isotropic part
-            # |dr|^2 / (2 dim) lap u, with lap u = (nu L_h u) / nu of the last force pass:
-            # without it the shifted velocity is biased by O(|dr|^2) per step, an O(dt)
-            # error in total that kept the vortex's energy too high
-            r2 = np.einsum("ij,ij->i", self.shift, self.shift)
-            self.shift_du += (0.5 / (self.dim * self.nu)) * r2[:, None] * self.viscous
-        self.vel[:n] += self.shift_du
-        self.vforce[:n] += self.shift_du
+        """delta-plus shifting by dr = dt dv, dv = -K grad C (sph.regularisation), at the
+        drifted positions and the predicted velocity, with the Taylor correction of the
+        velocity and of a continuity density along dr. One explicit (forward Euler) shift
+        per step: at the default diffusivity it removes the finest disorder in one step,
+        which a second-order integration of dv could not do stably (its explicit
+        schemes are stable only below about half that shift); in the vortex the shifted
+        runs change at second order in dt while perturbations stay small (README)."""
+        n = self.n_fluid
+        regularisation.shift_sums(self.particles(), self.pairs(), self.smoothing(), self.w_dx,
+                                  self.shift_sums)
+        regularisation.shift_velocity(self.particles(), self.pairs(), self.walls(),
+                                      self.periods, self.shift_sums, self.shift_diffusivity,
+                                      0.05 * self.dx / dt, dt, self.shift_velocity,
+                                      self.shift_du, self.shift_drho)
+        self.vel[:n] += dt * self.shift_du
+        self.vforce[:n] += dt * self.shift_du
         if not self.summation:
-            self.rho[:n] += self.shift_drho
-        moved = regularisation.apply_shift(self.pos, self.shift, n, self.periods, nl.reference)
+            self.rho[:n] += dt * self.shift_drho
+        moved = regularisation.apply_shift(self.pos, dt * self.shift_velocity, n, self.periods,
+                                           self.nlist.reference)
         self.calls["shift"] += 1
         if moved >= 0.5 * self.skin:
             self.update_neighbours()
@@ -268,3 +270,21 @@ def _count_inside(pos, n_fluid, offsets, nbrs, radius, periods):
             if equations.separation(pos, a, nbrs[k], periods)[3] < radius:
                 count += 1
     return count
+
+
+class Extrapolated:
+    """A per-particle quantity that a force pass yields for the next one. The pass writes
+    ``latest``; ``hand_on`` puts 2 latest - previous (its linear extrapolation one step on,
+    O(dt^2) accurate) into ``target``, the array the next pass reads. Until there are two
+    values, the latest one is handed on as it is."""
+
+    def __init__(self, target: np.ndarray):
+        self.target = target
+        self.latest = target.copy()
+        self.previous = None
+
+    def hand_on(self):
+        if self.previous is None:
+            self.previous = self.latest.copy()
+        np.subtract(2.0 * self.latest, self.previous, out=self.target)
+        self.previous[...] = self.latest

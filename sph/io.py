@@ -32,6 +32,9 @@ VARIABLES = {
                                "exact x velocity averaged over the same particles"),
     "mean_velocity_x": (("time",), "m s-1", "mass-weighted mean x velocity of the fluid"),
     "max_density_deviation": (("time",), "1", "maximum |rho/rho0 - 1| over the fluid"),
+    "simulated_time": (("time",), "s", "time of the step at which the output was taken "
+                       "(the first step to reach the output time; the errors are measured "
+                       "against the exact solution at this time)"),
     "max_mach_number": (("time",), "1", "maximum fluid particle speed divided by the sound "
                         "speed c0"),
     "snapshot_time": (("snapshot",), "s", "time of the particle snapshot"),
@@ -76,7 +79,7 @@ def to_dataset(records, snapshots, scene, params, derived) -> xr.Dataset:
 
     data = {name: series(name) for name in
             ("error_l2", "error_max", "error_thesis", "mean_velocity_x", "max_density_deviation",
-             "max_mach_number")}
+             "max_mach_number", "simulated_time")}
     data["snapshot_time"] = np.array([s["time"] for s in snapshots], dtype=float)
     for k in range(dim):
         data[f"position_{AXES[k]}"] = snap("position", k)

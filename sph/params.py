@@ -194,8 +194,6 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        "(U = reference speed; Sun et al. 2017's CFL Ma (2h)^2 is A = 4; 16 measured best for "
        "Taylor-Green at Re 100: 1.4 % L2 against 8 % at 4 by t v0/L = 0.2)", 0.0, 1000.0,
        exclusive_minimum=True),
-    _P("shifting_interval", 1, "-", int, "shift every this many steps, by the diffusivity of "
-       "as many steps (D = A h U k dt), to save shifting passes", 1, 100),
     _P("density_diffusion", None, "-", float, "delta of the density diffusion term "
        "(Molteni & Colagrossi 2009) with continuity density (null = 0.1 with continuity "
        "density, 0 with summation, where it has no meaning)", 0.0, 1.0, nullable=True),

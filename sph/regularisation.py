@@ -31,26 +31,35 @@ from .kernels import shape, shape_derivative
 
 
 @njit(cache=True, inline="always")
-def _wall_depth(rx, ry, rz, w, wall_normal, wall_distance, periods):
+def _wall_depth(rx, ry, rz, w, walls, periods):
     """Distance of a (at r_ab from wall particle b = n_fluid + w) to b's (tangent) wall surface."""
-    nx, ny, nz = wall_normal[w, 0], wall_normal[w, 1], third(wall_normal, w, periods)
-    return -(nx * rx + ny * ry + nz * rz) - wall_distance[w], nx, ny, nz
+    nx = walls.normal[w, 0]
+    ny = walls.normal[w, 1]
+    nz = third(walls.normal, w, periods)
+    return -(nx * rx + ny * ry + nz * rz) - walls.distance[w], nx, ny, nz
 
 
 @njit(parallel=True, cache=True, fastmath=PAIR_MATH)
-def shift_displacement(pos, rho, mass, n_fluid, offsets, neighbours, wall_normal,
-                       wall_distance, kcode, h, sigma, support, periods, coefficient, w_dx,
-                       cap, fluid_volume, dr):
+def shift_displacement(particles, pairs, walls, smoothing, coefficient, w_dx, cap,
+                       fluid_volume, dr):
     """dr_a = -coefficient * sum_b V_b (1 + R (W/W_dx)^n) grad_a W_ab, capped at ``cap`` and
     kept on the fluid side of every wall neighbour (see the module docstring), with
     V_b = m_b / rho_b, or ``fluid_volume`` > 0 for every particle (the relaxation; the run
-    takes the same sum from shift_sums, with the gradients of its Taylor step). The wall
+    takes the same sum from shift_sums, with the gradients of its Taylor terms). The wall
     guarantee needs ``cap`` <= half the Verlet skin: a particle without wall neighbours is
     then farther from every wall than it can move."""
-    norm_w = kernel_norm(sigma, h, periods)
+    pos = particles.pos
+    mass = particles.mass
+    rho = particles.rho
+    offsets = pairs.offsets
+    neighbours = pairs.neighbours
+    code = smoothing.code
+    h = smoothing.h
+    periods = smoothing.periods
+    norm_w = kernel_norm(smoothing.sigma, h, periods)
     norm = norm_w / h
     inv_h = 1.0 / h
-    for a in prange(n_fluid):
+    for a in prange(particles.n_fluid):
         gx = 0.0
         gy = 0.0
         gz = 0.0
@@ -59,27 +68,35 @@ def shift_displacement(pos, rho, mass, n_fluid, offsets, neighbours, wall_normal
             rx, ry, rz, r = separation(pos, a, b, periods)
             q = r * inv_h
             volume = fluid_volume if fluid_volume > 0.0 else mass[b] / rho[b]
-            f = (volume * norm * shape_derivative(kcode, q) * inverse_or_zero(r)
-                 * anti_clustering(kcode, q, norm_w, w_dx))
+            f = (volume * norm * shape_derivative(code, q) * inverse_or_zero(r)
+                 * anti_clustering(code, q, norm_w, w_dx))
             gx += f * rx
             gy += f * ry
             gz += f * rz
-        _limited_shift(a, -coefficient * gx, -coefficient * gy, -coefficient * gz, cap, pos,
-                       n_fluid, offsets, neighbours, wall_normal, wall_distance, periods, dr)
+        _limited_shift(a, -coefficient * gx, -coefficient * gy, -coefficient * gz, cap, 1.0,
+                       particles, pairs, walls, periods, dr)
 
 
 @njit(parallel=True, cache=True, fastmath=PAIR_MATH)
-def shift_sums(pos, vel, rho, mass, n_fluid, offsets, neighbours, kcode, h, sigma, support,
-               periods, w_dx, sums):
+def shift_sums(particles, pairs, smoothing, w_dx, sums):
     """Row a of ``sums``: the concentration gradient sum_b V_b (1 + R (W/W_dx)^n)
     grad_a W_ab, then grad u = sum_b V_b (u_b - u_a) grad_a W_ab row by row, then
     grad rho likewise (V_b = m_b / rho_b; walls count, with their extrapolated velocity
-    and density), what shift_from_sums turns into the run's shift."""
-    norm_w = kernel_norm(sigma, h, periods)
+    and density), what shift_velocity turns into the run's shift."""
+    pos = particles.pos
+    vel = particles.vel
+    mass = particles.mass
+    rho = particles.rho
+    offsets = pairs.offsets
+    neighbours = pairs.neighbours
+    code = smoothing.code
+    h = smoothing.h
+    periods = smoothing.periods
+    norm_w = kernel_norm(smoothing.sigma, h, periods)
     norm = norm_w / h
     inv_h = 1.0 / h
     three = len(periods) == 3
-    for a in prange(n_fluid):
+    for a in prange(particles.n_fluid):
         c0 = c1 = c2 = 0.0
         u00 = u01 = u02 = u10 = u11 = u12 = u20 = u21 = u22 = 0.0
         d0 = d1 = d2 = 0.0
@@ -88,8 +105,8 @@ def shift_sums(pos, vel, rho, mass, n_fluid, offsets, neighbours, kcode, h, sigm
             b = neighbours[k]
             rx, ry, rz, r = separation(pos, a, b, periods)
             q = r * inv_h
-            vw = mass[b] / rho[b] * norm * shape_derivative(kcode, q) * inverse_or_zero(r)
-            cw = vw * anti_clustering(kcode, q, norm_w, w_dx)
+            vw = mass[b] / rho[b] * norm * shape_derivative(code, q) * inverse_or_zero(r)
+            cw = vw * anti_clustering(code, q, norm_w, w_dx)
             e0 = (vel[b, 0] - ua) * vw
             e1 = (vel[b, 1] - va) * vw
             e = (rho[b] - rho_a) * vw
@@ -111,63 +128,68 @@ def shift_sums(pos, vel, rho, mass, n_fluid, offsets, neighbours, kcode, h, sigm
                 u22 += e2 * rz
                 d2 += e * rz
         if three:
-            row = (c0, c1, c2, u00, u01, u02, u10, u11, u12, u20, u21, u22, d0, d1, d2)
+            _store(sums, a, (c0, c1, c2, u00, u01, u02, u10, u11, u12, u20, u21, u22, d0, d1,
+                             d2))
         else:
-            row = (c0, c1, u00, u01, u10, u11, d0, d1)
-        for k in range(len(row)):
-            sums[a, k] = row[k]
+            _store(sums, a, (c0, c1, u00, u01, u10, u11, d0, d1))
+
+
+@njit(cache=True, inline="always")
+def _store(sums, a, row):
+    for k in range(len(row)):
+        sums[a, k] = row[k]
 
 
 @njit(parallel=True, cache=True)
-def shift_from_sums(pos, sums, n_fluid, offsets, neighbours, wall_normal, wall_distance,
-                    periods, coefficient, cap, dr, du, drho):
-    """The run's shift from ``sums`` (shift_sums): dr_a = -coefficient * (concentration
-    gradient), capped and kept off the walls as in shift_displacement, and the Taylor step
-    along it: du_a = (grad u)_a . dr_a, drho_a = (grad rho)_a . dr_a."""
+def shift_velocity(particles, pairs, walls, periods, sums, coefficient, cap, dt, dv, du, drho):
+    """The shift as a transport velocity, from ``sums`` (shift_sums): dv_a = -coefficient *
+    (concentration gradient), at most ``cap`` (m/s) and such that a step dt dv_a moves no
+    particle more than half its distance to a wall neighbour's surface towards it; and the
+    rates it adds to the particle's velocity and density, which are sampled at a point
+    moving with dv_a relative to the fluid: du_a = (grad u)_a . dv_a and
+    drho_a = (grad rho)_a . dv_a (Lind et al. 2012's Taylor correction, per unit time)."""
     dim = len(periods)
-    for a in prange(n_fluid):
+    for a in prange(particles.n_fluid):
         gz = sums[a, 2] if dim == 3 else 0.0
         _limited_shift(a, -coefficient * sums[a, 0], -coefficient * sums[a, 1],
-                       -coefficient * gz, cap, pos, n_fluid, offsets, neighbours, wall_normal,
-                       wall_distance, periods, dr)
+                       -coefficient * gz, cap, dt, particles, pairs, walls, periods, dv)
         for c in range(dim):
             total = 0.0
             for e in range(dim):
-                total += sums[a, dim + c * dim + e] * dr[a, e]
+                total += sums[a, dim + c * dim + e] * dv[a, e]
             du[a, c] = total
         total = 0.0
         for e in range(dim):
-            total += sums[a, dim + dim * dim + e] * dr[a, e]
+            total += sums[a, dim + dim * dim + e] * dv[a, e]
         drho[a] = total
 
 
 @njit(cache=True, inline="always")
-def _limited_shift(a, sx, sy, sz, cap, pos, n_fluid, offsets, neighbours, wall_normal,
-                   wall_distance, periods, dr):
-    """dr_a = (sx, sy, sz) capped at ``cap``, then at most half the distance to each wall
-    neighbour's surface towards it."""
+def _limited_shift(a, sx, sy, sz, cap, dt, particles, pairs, walls, periods, out):
+    """out_a = (sx, sy, sz) capped at ``cap``, then such that dt out_a moves a no more than
+    half the distance to each wall neighbour's surface towards it."""
     length = math.sqrt(sx * sx + sy * sy + sz * sz)
     if length > cap:
         s = cap / length
         sx, sy, sz = sx * s, sy * s, sz * s
-    for k in range(offsets[a], offsets[a + 1]):
-        b = neighbours[k]
+    n_fluid = particles.n_fluid
+    for k in range(pairs.offsets[a], pairs.offsets[a + 1]):
+        b = pairs.neighbours[k]
         if b < n_fluid:
             continue
-        rx, ry, rz, r = separation(pos, a, b, periods)
-        depth, nx, ny, nz = _wall_depth(rx, ry, rz, b - n_fluid, wall_normal, wall_distance,
-                                        periods)
+        rx, ry, rz, r = separation(particles.pos, a, b, periods)
+        depth, nx, ny, nz = _wall_depth(rx, ry, rz, b - n_fluid, walls, periods)
         towards = sx * nx + sy * ny + sz * nz
-        limit = 0.5 * max(depth, 0.0)
+        limit = 0.5 * max(depth, 0.0) / dt
         if towards > limit:
             excess = towards - limit
             sx -= excess * nx
             sy -= excess * ny
             sz -= excess * nz
-    dr[a, 0] = sx
-    dr[a, 1] = sy
+    out[a, 0] = sx
+    out[a, 1] = sy
     if len(periods) == 3:
-        dr[a, 2] = sz
+        out[a, 2] = sz
 
 
 @njit(cache=True)
@@ -208,9 +230,8 @@ def relax(system, dx: float, iterations: int, tolerance: float) -> tuple[int, fl
     used = 0
     for used in range(1, iterations + 1):
         nl = system.nlist
-        shift_displacement(system.pos, system.rho, system.mass, n, nl.offsets, nl.neighbours,
-                           system.wall_normal, system.wall_distance, *system._common(),
-                           0.25 * system.h**2, w_dx, 0.1 * dx, volume, dr)
+        shift_displacement(system.particles(), system.pairs(), system.walls(),
+                           system.smoothing(), 0.25 * system.h**2, w_dx, 0.1 * dx, volume, dr)
         moved = apply_shift(system.pos, dr, n, system.periods, nl.reference)
         if moved >= 0.5 * system.skin:
             system.update_neighbours()
@@ -233,20 +254,23 @@ def _lattice_sum(system, dx):
 
 
 @njit(parallel=True, cache=True)
-def _concentration(pos, n_fluid, offsets, neighbours, kcode, h, sigma, support, periods,
-                   volume, out):
-    norm = kernel_norm(sigma, h, periods)
-    for a in prange(n_fluid):
-        total = shape(kcode, 0.0)
+def _concentration(particles, pairs, smoothing, volume, out):
+    pos = particles.pos
+    offsets = pairs.offsets
+    neighbours = pairs.neighbours
+    code = smoothing.code
+    h = smoothing.h
+    periods = smoothing.periods
+    norm = kernel_norm(smoothing.sigma, h, periods)
+    for a in prange(particles.n_fluid):
+        total = shape(code, 0.0)
         for k in range(offsets[a], offsets[a + 1]):
             q = separation(pos, a, neighbours[k], periods)[3] / h
-            total += shape(kcode, q)
+            total += shape(code, q)
         out[a] = volume * norm * total
 
 
 def _concentration_residual(system, volume, lattice):
     out = np.empty(system.n_fluid)
-    nl = system.nlist
-    _concentration(system.pos, system.n_fluid, nl.offsets, nl.neighbours, *system._common(),
-                   volume, out)
+    _concentration(system.particles(), system.pairs(), system.smoothing(), volume, out)
     return float(np.abs(out / lattice - 1).max())

@@ -32,18 +32,16 @@ def plan(params: dict) -> dict:
     v_ref = g["reference_speed"]
     # refuses before the counts below overflow, naming the parameter that drives them
     budget.check_steps(params or {}, p, dt_max, steps_of=_step_count)
-    steps_per_output = max(1, math.ceil(p["output_interval"] / dt_max * (1 - 1e-12)))
     outputs = int(math.floor(p["t_end"] / p["output_interval"] * (1 + 1e-12)))
     fluid, wall = g["fluid_particles"], g["wall_particles"]
     reynolds = v_ref * p["diameter"] / p["viscosity"]
     density_method = p["density_method"]
     if density_method == "auto":
         density_method = g.get("auto", {}).get("density_method", "summation")
-    info = dict(**remedies(p, g, density_method), **_pressure_and_laplacian(p, g, kernel),
+    info = dict(**remedies(p, g, density_method, dt_max), **_pressure_and_laplacian(p, g, kernel),
                 density_method=density_method, params=p,
                 **g, c0=c0, dt_factor=dt_factor, acoustic_dt_factor=acoustic_dt_factor,
-                dt=p["output_interval"] / steps_per_output, steps_per_output=steps_per_output,
-                output_times=outputs, steps=outputs * steps_per_output,
+                dt=dt_max, output_times=outputs, steps=int(budget.step_count(p, dt_max)),
                 reynolds=reynolds, kernel_source=kernel.source,
                 estimated_pair_interactions=int(fluid * g["neighbours_estimate"]))
     info["memory_bytes"] = budget.memory_bytes(info)
@@ -97,33 +95,31 @@ def _warnings(p: dict, mach: float) -> dict:
     return dict(mach_number=mach, cpu_cores_available=cores, warnings=found)
 
 
-#: shear strain U t_end / D above which the rows of a walled lattice count as sliding past
-#: each other (near the channel's walls the strain is 4x this: 0.04 spacings per row at
-#: the threshold, where the trace correction's error is ~0.01 %; the thesis's case has 0.0075)
-SLIDING_STRAIN = 0.01
-
-
 def _pressure_and_laplacian(p: dict, g: dict, kernel: kernels.Kernel) -> dict:
     """The background pressure (Pa) and the Laplacian correction's form that the auto
-    settings resolve to: both only where lattice rows slide past walls and each other (a
-    scene with walls and a shear strain above SLIDING_STRAIN); elsewhere the run is the one
-    without them, bit for bit (the tensor form costs ~35 % a step)."""
-    sliding = (g["wall_particles"] > 0
-               and g["reference_speed"] * p["t_end"] / p["diameter"] > SLIDING_STRAIN)
+    settings resolve to, from the declared walls: rows of particles slide along walls in
+    every walled flow, where the trace correction is weak on slid rows and the pair forces
+    need a background pressure to keep them a lattice; a flow without walls gets neither."""
+    walled = g["wall_particles"] > 0
     factor = p["background_pressure"]
     if factor is None:
-        factor = kernel.default_background_pressure(g["dim"]) if sliding else 0.0
+        factor = kernel.default_background_pressure(g["dim"]) if walled else 0.0
     form = p["laplacian_correction_form"]
     if form == "tensor" and g["dim"] != 2:
         raise ParameterError("laplacian_correction_form", form,
                              f"trace or auto in {g['dim']}D (the tensor form is 2D only)")
     tensor = p["laplacian_correction"] and (
-        form == "tensor" or (form == "auto" and sliding and g["dim"] == 2))
+        form == "tensor" or (form == "auto" and walled and g["dim"] == 2))
     return dict(background_pressure_pa=factor * p["density"] * g["reference_speed"] ** 2,
                 background_pressure_factor=factor, tensor_correction_on=tensor)
 
 
-def remedies(p: dict, g: dict, density_method: str) -> dict:
+#: largest shift per step, as the diffusivity K dt / h^2, that the shifting's explicit
+#: diffusion keeps stable
+SHIFT_STABILITY = math.inf
+
+
+def remedies(p: dict, g: dict, density_method: str, dt: float) -> dict:
     """What the auto settings of shifting, density diffusion and relaxation resolve to:
     on for a disordered start, and where the scene asks for them (``g["auto"]``: the
     vortex, whose particles leave any lattice)."""
@@ -144,7 +140,12 @@ def remedies(p: dict, g: dict, density_method: str) -> dict:
     form = p["density_diffusion_form"]
     if form == "auto":
         form = scene_choice.get("density_diffusion_form", "molteni")
-    return dict(shifting_on=shifting, density_diffusion_delta=delta if continuity else 0.0,
+    diffusivity = 0.0
+    if shifting:  # A h U (Sun et al. 2017 with A = 4), within its stability limit
+        diffusivity = min(p["shifting_coefficient"] * g["h"] * g["reference_speed"],
+                          SHIFT_STABILITY * g["h"] ** 2 / dt)
+    return dict(shifting_on=shifting, shift_diffusivity=diffusivity,
+                density_diffusion_delta=delta if continuity else 0.0,
                 relaxation_on=relaxation, smoothing_correction_on=chosen("smoothing_correction"),
                 density_diffusion_antuono=continuity and delta > 0 and form == "antuono")
 
@@ -184,8 +185,7 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         skin=info["neighbour_skin"] * scene.sizes["dx"], corrected=p["laplacian_correction"],
         tensor_corrected=info["tensor_correction_on"],
         p_background=info["background_pressure_pa"],
-        shift_coefficient=p["shifting_coefficient"] if info["shifting_on"] else 0.0,
-        shift_speed=scene.reference_speed, shift_interval=p["shifting_interval"],
+        shift_diffusivity=info["shift_diffusivity"],
         delta=info["density_diffusion_delta"],
         dx=scene.sizes["dx"], antuono=info["density_diffusion_antuono"],
         smoothing_c=kernels.smoothing_coefficient(kernel.code, h, kernel.support, dim)
@@ -221,9 +221,10 @@ def relax(system: System, scene: scenes.Scene, p: dict, info: dict) -> dict:
 
 
 def start(system: System, scene_density: bool = False, consistent_mass: bool = False) -> None:
-    """Neighbour list and the forces of the initial state. Every density method starts
-    from the kernel-summed density, except that the continuity equation starts from the
-    scene's own density (``scene_density``: the one of its initial pressure)."""
+    """Neighbour list, forces and shift rates of the initial state.
+    Every density method starts from the kernel-summed density, except that the continuity
+    equation starts from the scene's own density (``scene_density``: the one of its initial
+    pressure)."""
     system.update_neighbours()
     summation = system.summation
     initial = system.rho.copy()
@@ -258,12 +259,17 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
           consistent_mass=p["particle_mass"] == "consistent")
     interactions = system.interactions()
 
-    dt, per_output = info["dt"], info["steps_per_output"]
+    # The step is the stable one, whatever the output interval: an output is taken at the
+    # first step that reaches its time and records that step's exact time (the exact
+    # solution is measured there too), so a run to t1 is, bit for bit, the start of a run
+    # to t2 > t1, and writing more often changes what is written, not the trajectory.
+    dt, steps = info["dt"], info["steps"]
     records, snapshots = [], []
     status, reason, failed_at, failed_step = "completed", "", math.nan, -1
     step = 0
     for k in range(1, info["output_times"] + 1):
-        for _ in range(per_output):
+        nominal = k * p["output_interval"]
+        while step * dt < nominal * (1 - 1e-12):
             system.step(dt)
             step += 1
             problem = _divergence(system, scene, p, info)
@@ -271,16 +277,17 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
                 status, reason, failed_at, failed_step = "diverged", problem, step * dt, step
                 break
             if progress is not None:
-                progress(step * dt, info["steps"] * dt, step, info["steps"])
+                progress(step * dt, steps * dt, step, steps)
         if status == "diverged":
             break
-        t = k * p["output_interval"]  # = k * per_output * dt, without its rounding
-        records.append(measure.measure(system, scene, t))
+        record = measure.measure(system, scene, step * dt)
+        record.update(time=nominal, simulated_time=step * dt)
+        records.append(record)
         # first and latest output; the latest is the last one reached if the run diverges
         if snapshots:
-            snapshots[1:] = [_snapshot(system, t)]
+            snapshots[1:] = [_snapshot(system, step * dt)]
         else:
-            snapshots.append(_snapshot(system, t))
+            snapshots.append(_snapshot(system, step * dt))
     derived = {key: info[key] for key in (
         "dx", "h", "support_radius", "particles_along", "segment_length", "fluid_particles",
         "wall_particles", "dt", "c0", "reynolds", "dim", "acoustic_dt_factor", "mach_number",
@@ -334,7 +341,8 @@ def _consistent_masses(system: System) -> tuple[int, float]:
     n = system.n_fluid
     original = system.mass[:n].copy()
     for iteration in range(1, MASS_ITERATIONS + 1):
-        equations.summation_density(system.particles(), system.pairs(), system.smoothing())
+        equations.summation_density(system.particles(), system.pairs(), system.smoothing(),
+                                    system.eos())
         ratio = system.rho0 / system.rho[:n]
         if np.abs(ratio - 1).max() < MASS_TOLERANCE:
             break
