@@ -30,6 +30,14 @@ QUINTIC_BRANCH_FREE = 5
 # 3.3x diverges. Not measured in 3D (the pipe's step is viscous-limited): 1 there.
 ACOUSTIC_MARGIN = 2.0
 
+# Support radius / dx of every kernel where particles are off a lattice (2D): the kernel's
+# zeroth-order gradient error grows with the disorder and falls with the neighbour count.
+# 3.9 dx (quintic h = 1.3 dx): the Taylor-Green vortex turned unstable within t v0/L = 0.1
+# at the lattice default (quintic 0.8 dx) and stays accurate at 3.9 dx; on the random
+# layout of the channel at low Re (20 across, not tuned on) the steady error is 0.29 % at
+# 0.8 dx and 0.033 % at 1.3 dx.
+DISORDERED_SUPPORT = 3.9
+
 
 @dataclass(frozen=True)
 class Kernel:
@@ -97,8 +105,13 @@ class Kernel:
     def default_background_pressure(self, dim: int) -> float:
         return self.background_pressure if dim < 3 else self.background_pressure_3d
 
-    def default_h_over_dx(self, dim: int) -> float:
+    def default_h_over_dx(self, dim: int, disordered: bool = False) -> float:
+        """h/dx for particles on a lattice, or off one (``disordered``, 2D: a support of
+        DISORDERED_SUPPORT spacings, the lattice value if that is wider; in 3D the
+        lattice value, disordered 3D flows not having been measured)."""
         if dim < 3:
+            if disordered:
+                return max(self.h_over_dx, DISORDERED_SUPPORT / self.support)
             return self.h_over_dx
         return self.h_over_dx_3d if self.h_over_dx_3d is not None else 3.0 / self.support
 

@@ -14,7 +14,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import budget, equations, io, kernels, measure, regularisation, scenes
+from . import budget, equations, io, kernels, measure, regularisation, scenes, scheme
 from .equations import density_from_pressure
 from .integrator import System, stable_time_step
 from .params import ParameterError, ParameterWarning, parameter_hash, validate
@@ -35,11 +35,7 @@ def plan(params: dict) -> dict:
     outputs = int(math.floor(p["t_end"] / p["output_interval"] * (1 + 1e-12)))
     fluid, wall = g["fluid_particles"], g["wall_particles"]
     reynolds = v_ref * p["diameter"] / p["viscosity"]
-    density_method = p["density_method"]
-    if density_method == "auto":
-        density_method = g.get("auto", {}).get("density_method", "summation")
-    info = dict(**remedies(p, g, density_method, dt_max), **_pressure_and_laplacian(p, g, kernel),
-                density_method=density_method, params=p,
+    info = dict(**scheme.resolve(p, g, kernel, dt_max), params=p,
                 **g, c0=c0, dt_factor=dt_factor, acoustic_dt_factor=acoustic_dt_factor,
                 dt=dt_max, output_times=outputs, steps=int(budget.step_count(p, dt_max)),
                 reynolds=reynolds, kernel_source=kernel.source,
@@ -93,61 +89,6 @@ def _warnings(p: dict, mach: float) -> dict:
                      f"deviations ~ Ma^2 = {mach**2:.2g}); sound_speed_factor >= "
                      f"{1 / MACH_LIMIT:.3g} keeps it below")
     return dict(mach_number=mach, cpu_cores_available=cores, warnings=found)
-
-
-def _pressure_and_laplacian(p: dict, g: dict, kernel: kernels.Kernel) -> dict:
-    """The background pressure (Pa) and the Laplacian correction's form that the auto
-    settings resolve to, from the declared walls: rows of particles slide along walls in
-    every walled flow, where the trace correction is weak on slid rows and the pair forces
-    need a background pressure to keep them a lattice; a flow without walls gets neither."""
-    walled = g["wall_particles"] > 0
-    factor = p["background_pressure"]
-    if factor is None:
-        factor = kernel.default_background_pressure(g["dim"]) if walled else 0.0
-    form = p["laplacian_correction_form"]
-    if form == "tensor" and g["dim"] != 2:
-        raise ParameterError("laplacian_correction_form", form,
-                             f"trace or auto in {g['dim']}D (the tensor form is 2D only)")
-    tensor = p["laplacian_correction"] and (
-        form == "tensor" or (form == "auto" and walled and g["dim"] == 2))
-    return dict(background_pressure_pa=factor * p["density"] * g["reference_speed"] ** 2,
-                background_pressure_factor=factor, tensor_correction_on=tensor)
-
-
-#: largest shift per step, as the diffusivity K dt / h^2, that the shifting's explicit
-#: diffusion keeps stable
-SHIFT_STABILITY = math.inf
-
-
-def remedies(p: dict, g: dict, density_method: str, dt: float) -> dict:
-    """What the auto settings of shifting, density diffusion and relaxation resolve to:
-    on for a disordered start, and where the scene asks for them (``g["auto"]``: the
-    vortex, whose particles leave any lattice)."""
-    disordered = p["layout"] == "random" or p["jitter"] > 0
-    scene_choice = g.get("auto", {})
-
-    def chosen(name, default=False):
-        return p[name] == "on" or (p[name] == "auto" and scene_choice.get(name, default))
-
-    # Not in the channel at Re 100 on a lattice: there the rows slide past each other
-    # and shifting at the default coefficient diverges (20 across, README)
-    shifting = chosen("shifting", disordered)
-    relaxation = chosen("relaxation", disordered)
-    continuity = density_method == "continuity"
-    delta = p["density_diffusion"]
-    if delta is None:
-        delta = 0.1 if continuity else 0.0
-    form = p["density_diffusion_form"]
-    if form == "auto":
-        form = scene_choice.get("density_diffusion_form", "molteni")
-    diffusivity = 0.0
-    if shifting:  # A h U (Sun et al. 2017 with A = 4), within its stability limit
-        diffusivity = min(p["shifting_coefficient"] * g["h"] * g["reference_speed"],
-                          SHIFT_STABILITY * g["h"] ** 2 / dt)
-    return dict(shifting_on=shifting, shift_diffusivity=diffusivity,
-                density_diffusion_delta=delta if continuity else 0.0,
-                relaxation_on=relaxation, smoothing_correction_on=chosen("smoothing_correction"),
-                density_diffusion_antuono=continuity and delta > 0 and form == "antuono")
 
 
 def build_system(info: dict) -> tuple[System, scenes.Scene]:

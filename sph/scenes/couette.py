@@ -12,6 +12,7 @@ from ..params import ParameterError
 from . import Scene, channel
 
 EXACT_SOURCE = "Morris, Fox & Zhu 1997 eq. 22 (start-up Couette flow)"
+PARALLEL_FLOW = True  # the flow is parallel to the walls: a lattice stays one, its rows sliding
 IGNORED = {"forcing": "it has no body force: the moving wall drives it"}  # sph.scenes.geometry
 
 

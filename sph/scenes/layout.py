@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .. import kernels
+from .. import kernels, scheme
 from ..params import ParameterError
 
 
@@ -22,7 +22,7 @@ def spacing(p: dict, extent: float, cells: float | None = None, dim: int = 2) ->
     else:
         across = max(2, round(math.sqrt(p["particles"] / max(cells or p["length_ratio"], 1e-300))))
     dx = extent / across
-    h_over_dx = p["h_over_dx"] if p["h_over_dx"] is not None else kernel.default_h_over_dx(dim)
+    h_over_dx = scheme.h_over_dx(p, dim)
     h = p["smoothing_length"] if p["smoothing_length"] is not None else h_over_dx * dx
     # candidates grow as (1 + skin / support)^dim: a thinner skin in 3D (pipe at 20 across,
     # one thread: 11.2 s with 0.5 dx, 9.4 s with 0.25 dx; same errors, one rebuild)

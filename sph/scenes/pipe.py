@@ -17,6 +17,7 @@ import numpy as np
 from . import Profile, Scene, layout
 
 EXACT_SOURCE = "start-up pipe flow, Bessel series (e.g. Batchelor 1967, sect. 4.3; Szymanski 1932)"
+PARALLEL_FLOW = True  # the flow is parallel to the walls: a lattice stays one, its rows sliding
 IGNORED = {"walls": "its wall is always there; walls: false is the planar channel's "
                     "periodic box"}  # sph.scenes.geometry
 LAYOUTS = ("lattice", "random")  # it builds no box layout

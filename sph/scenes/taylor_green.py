@@ -23,20 +23,13 @@ IGNORED = {  # parameter -> what the vortex has instead (sph.scenes.geometry)
     "profile_bins": "it bins no profile; error_decay and error_l1_speed measure the field",
 }
 LAYOUTS = ("lattice", "random")  # it builds no box layout
-H_OVER_DX = {"quintic": 1.3, "gaussian": 1.3, "quadratic": 1.95, "cubic": 1.95,
-             "wendland": 1.95}  # support radius 3.9 dx for every kernel
+PARALLEL_FLOW = False  # its particles leave any lattice (sph.scheme)
 
 
 def geometry(p: dict) -> dict:
     if p["body_force"] not in (None, 0.0):
         raise ParameterError("body_force", p["body_force"], "null or 0 for scene taylor_green")
-    wide = dict(p, length_ratio=1.0)
-    if p["h_over_dx"] is None and p["smoothing_length"] is None:
-        # the vortex's pressure gradient needs a wider support than the channel's shear
-        # flow: at 0.8 dx (the quintic default) it turns unstable within t v0/L = 0.1,
-        # at 1.3 dx it stays accurate (README, Taylor-Green)
-        wide["h_over_dx"] = H_OVER_DX.get(p["kernel"])
-    g = layout.spacing(wide, p["diameter"])
+    g = layout.spacing(dict(p, length_ratio=1.0), p["diameter"])
     across, dx = g["particles_across"], g["dx"]
     shortest = int(2 * layout.search_radius(p, g) / dx) + 1
     if across < shortest:
@@ -46,13 +39,7 @@ def geometry(p: dict) -> dict:
     side = across * dx
     g.update(dim=2, particles_along=across, segment_length=side, wall_layers=0,
              fluid_particles=across * across, wall_particles=0, periods=(side, side),
-             body_force=(0.0, 0.0), reference_speed=p["v0"],
-             # what the auto settings choose here: continuity density (the vortex starts
-             # with its pressure field) and shifting (its particles leave any lattice)
-             # and the viscous smoothing correction (the kernel Laplacian is 0.64 % weak
-             # for the vortex's mode at 50 across, h = 1.3 dx: most of its decay error)
-             auto={"density_method": "continuity", "shifting": True,
-                   "smoothing_correction": True})
+             body_force=(0.0, 0.0), reference_speed=p["v0"], initial_pressure=True)
     g["neighbours_estimate"] = layout.neighbours_estimate(g, 2)
     return g
 

@@ -1,0 +1,87 @@
+"""The numerical scheme of a case: every automatic choice, one rule each.
+
+A scene declares physics only: walls or not (its wall particles), whether its flow is
+parallel to the walls (``PARALLEL_FLOW``: particles then move on straight lines and a
+lattice stays a lattice, its rows sliding), and an initial pressure field. The rules
+below turn that, the layout and the resolution into the scheme, the same in every scene;
+none looks at t_end, the output interval or the scene's name, so a run to t1 is the start
+of the same case run to t2.
+
+* disordered particles: a random layout, a jitter, or a flow that is not parallel to
+  walls (its particles leave any lattice within a turnover);
+* smoothing length: the kernel's lattice h/dx, or its wider disordered h/dx for
+  disordered particles (sph.kernels): a zeroth-order-consistent pressure gradient needs
+  more neighbours off a lattice;
+* shifting: on for disordered particles, with the diffusivity K = A h U within its
+  explicit stability limit; relaxation before t = 0: for a disordered start;
+* density: the continuity equation where the scene starts from a pressure field (the
+  kernel sum of the positions cannot hold it), with delta-SPH diffusion; summation else;
+* walls: rows slide along them in every walled flow, so a walled flow gets the tensor
+  form of the Laplacian correction (2D) and the kernel's background pressure;
+* the viscous smoothing correction (fluid pairs only): in flows without walls.
+"""
+from __future__ import annotations
+
+from . import kernels, scenes
+from .params import ParameterError
+
+#: largest shift per step, K dt / h^2, that the shift's explicit step keeps stable
+SHIFT_STABILITY = 1.2
+
+
+def disordered(p: dict) -> bool:
+    """Whether the particles are, or will be, off any lattice."""
+    parallel = getattr(scenes.module(p["scene"]), "PARALLEL_FLOW", False)
+    return p["layout"] == "random" or p["jitter"] > 0 or not parallel
+
+
+def h_over_dx(p: dict, dim: int) -> float:
+    """The smoothing length / spacing: the parameter, or the kernel's default for the
+    particles' order."""
+    if p["h_over_dx"] is not None:
+        return p["h_over_dx"]
+    return kernels.get(p["kernel"]).default_h_over_dx(dim, disordered(p))
+
+
+def resolve(p: dict, g: dict, kernel: kernels.Kernel, dt: float) -> dict:
+    """What every auto setting resolves to (see the module docstring), for the case's
+    parameters ``p``, its geometry ``g`` and its step ``dt``."""
+    walled = g["wall_particles"] > 0
+    disorder = disordered(p)
+    start_disordered = p["layout"] == "random" or p["jitter"] > 0
+
+    def chosen(name, rule):
+        return p[name] == "on" or (p[name] == "auto" and rule)
+
+    density_method = p["density_method"]
+    if density_method == "auto":
+        density_method = "continuity" if g.get("initial_pressure") else "summation"
+    continuity = density_method == "continuity"
+    delta = p["density_diffusion"]
+    if delta is None:
+        delta = 0.1 if continuity else 0.0
+    antuono = p["density_diffusion_form"] == "antuono"
+    shifting = chosen("shifting", disorder)
+    diffusivity = 0.0
+    if shifting:
+        diffusivity = min(p["shifting_coefficient"] * g["h"] * g["reference_speed"],
+                          SHIFT_STABILITY * g["h"] ** 2 / dt)
+    factor = p["background_pressure"]
+    if factor is None:
+        factor = kernel.default_background_pressure(g["dim"]) if walled else 0.0
+    form = p["laplacian_correction_form"]
+    if form == "tensor" and g["dim"] != 2:
+        raise ParameterError("laplacian_correction_form", form,
+                             f"trace or auto in {g['dim']}D (the tensor form is 2D only)")
+    tensor = p["laplacian_correction"] and (
+        form == "tensor" or (form == "auto" and walled and g["dim"] == 2))
+    return dict(density_method=density_method,
+                density_diffusion_delta=delta if continuity else 0.0,
+                density_diffusion_antuono=continuity and delta > 0 and antuono,
+                shifting_on=shifting, shift_diffusivity=diffusivity,
+                relaxation_on=chosen("relaxation", start_disordered),
+                smoothing_correction_on=chosen("smoothing_correction", not walled),
+                background_pressure_pa=factor * p["density"] * g["reference_speed"] ** 2,
+                background_pressure_factor=factor, tensor_correction_on=tensor,
+                particles_disordered=disorder)
+
