@@ -55,6 +55,10 @@ def test_landing_page_links_tables_versions_and_digest(tmp_path):
     for package in ("python", "numpy", "xarray", "snakemake"):
         assert f"<td class='text'>{package}</td>" in text
     assert "data:image/png;base64," in text
+    # every table in a sideways-scrolling box of its own, so the page never scrolls sideways
+    assert text.count("<table>") == text.count("<div class='table-scroll'") == 2  # cases, software
+    assert ".table-scroll { overflow-x: auto;" in text
+    assert not re.search(r"\b0\.00 %", text)  # small errors keep their significant digits
 
 
 def test_table_html_escapes_and_formats():
@@ -63,4 +67,5 @@ def test_table_html_escapes_and_formats():
     html = report.table_html(table, links={"a<b": "x.html"})
     assert "a&lt;b" in html and "<a href='x.html'>" in html
     assert "<td class='text status-diverged'>diverged</td>" in html
-    assert "<td class=''>0.1235</td>" in html and "<td class=''>3</td>" in html
+    assert "<td class=''>12.3 %</td>" in html and "<td class=''>3</td>" in html
+    assert html.startswith("<div class='table-scroll'") and html.endswith("</table></div>")

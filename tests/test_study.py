@@ -59,6 +59,40 @@ def test_format_value(value, text):
     assert study.format_value(value) == text
 
 
+@pytest.mark.parametrize("fraction, text", [
+    (1.7e-5, "0.0017 %"), (0.1426, "14.3 %"), (0.03864, "3.86 %"), (0.1, "10 %"),
+    (2.3e-7, "2.3e-05 %"), (1.234, "123 %"), (0.0, "0 %"), (float("nan"), "n/a"),
+    (None, "n/a")])
+def test_percent_keeps_two_to_three_significant_digits(fraction, text):
+    from sph.study import formatting
+
+    assert formatting.percent(fraction) == text
+
+
+@pytest.mark.parametrize("value, text", [(0.0017, "0.0017"), (3.8642, "3.86"), (14.26, "14.3"),
+                                         (2500, "2500"), (2494.0, "2494"), (20.04, "20"),
+                                         (5.135781, "5.14"), (5.7e7, "5.7e+07"),
+                                         (float("nan"), "")])
+def test_significant_digits(value, text):
+    from sph.study import formatting
+
+    assert formatting.significant(value) == text
+
+
+def test_table_cells_show_errors_in_percent_and_other_numbers_short():
+    from sph.study import formatting
+
+    table = pd.DataFrame({"case": ["a"], "error_l2_final": [1.7e-5], "error_constant": [0.25],
+                          "wall_seconds": [5.135781], "steps": [1500],
+                          "divergence_reason": [float("nan")]})
+    row = formatting.format_table(table).iloc[0].to_dict()
+    assert row == {"case": "a", "error_l2_final": "0.0017 %", "error_constant": "0.25",
+                   "wall_seconds": "5.14", "steps": "1500", "divergence_reason": ""}
+    boxed = formatting.table_html(table)
+    assert boxed.startswith("<div class='table-scroll' style='overflow-x: auto;")
+    assert boxed.endswith("</table></div>") and "0.0017 %" in boxed
+
+
 def _bad(mutate):
     config = default_config()
     mutate(config["studies"]["thesis"])
@@ -192,7 +226,8 @@ def test_thesis_comparison_and_rebuilt_tables(case_files):
     tables = study.thesis_tables(comparison)
     assert list(tables) == ["Table 6 (D = 0.001 m)"]
     table = tables["Table 6 (D = 0.001 m)"]
-    assert table.loc[900, "quadratic: thesis"] == "10.00 %"
+    assert table.loc[900, "quadratic: thesis"] == "10 %"
+    assert table.loc[900, "gaussian: thesis"] == "11.9 %"  # 11.90 in the thesis
     assert table.loc[900, "gaussian: ours (final)"] == "failed"
     assert table.loc[900, "neighbours (thesis)"] == 19
 

@@ -21,6 +21,8 @@ from typing import Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from . import formatting
+
 #: Error targets of the recommendation table (relative L2 error, as fractions).
 TARGETS = (0.05, 0.01, 1e-3, 1e-4)
 #: A completed run with final relative L2 error below this is "accurate".
@@ -52,10 +54,8 @@ def _group_keys(table: pd.DataFrame, *keys: str) -> list[str]:
 
 
 def percent(value: float, digits: int = 2) -> str:
-    """``0.0035 -> '0.35 %'`` with a sensible number of significant digits."""
-    if value is None or not np.isfinite(value):
-        return "n/a"
-    return f"{100 * value:.{digits}g} %"
+    """``0.0035 -> '0.35 %'``, ``digits`` significant digits (sph.study.formatting)."""
+    return formatting.percent(value, digits)
 
 
 # --------------------------------------------------------------------------- cost / accuracy

@@ -33,6 +33,7 @@ from .analysis import (
     stability_table,
     usable,
 )
+from .formatting import significant
 from .lean import length_comparison, scale_effect, snapshot_savings
 from .sentences import (lean_sentence, orders_sentence, scale_sentence, stability_sentence,
                         tradeoff_sentence)
@@ -251,7 +252,7 @@ def recommendation_display(rec: pd.DataFrame) -> pd.DataFrame:
         "target error": rec["target_text"],
         "cheapest setting": rec["setting"],
         "its error": [percent(e, 3) if r else "not reached" for e, r in zip(rec["error"], rec["reached"])],
-        "wall time [s]": [f"{c:.3g}" if r else "not reached" for c, r in zip(rec["cost"], rec["reached"])],
+        "wall time [s]": [significant(c) if r else "not reached" for c, r in zip(rec["cost"], rec["reached"])],
     })
 
 

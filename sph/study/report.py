@@ -3,7 +3,10 @@
 One self-contained HTML file (tables inline, figures as base64 PNG, no
 JavaScript, no server): what was run, the config digest, software versions,
 date, total compute time, and links to every study and case page (the
-nbconvert HTML files next to it under results/report/).
+nbconvert HTML files next to it under results/report/). Numbers read as
+:mod:`sph.study.formatting` says (errors in percent, 2-3 significant digits);
+every table sits in its own horizontally scrolling box, so the page never
+scrolls sideways.
 """
 from __future__ import annotations
 
@@ -18,10 +21,10 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-import numpy as np
 import pandas as pd
 
 from . import config as study_config
+from . import formatting
 from . import tables as study_tables
 
 PACKAGES = ("sph", "numpy", "scipy", "numba", "xarray", "pandas", "netCDF4", "matplotlib",
@@ -29,9 +32,12 @@ PACKAGES = ("sph", "numpy", "scipy", "numba", "xarray", "pandas", "netCDF4", "ma
 
 STYLE = """
 body { font-family: system-ui, sans-serif; max-width: 75rem; margin: 2rem auto; padding: 0 1rem;
-       color: #222; }
-table { border-collapse: collapse; margin: 0.5rem 0 1.5rem; font-size: 0.85rem; }
-th, td { border: 1px solid #ccc; padding: 0.2rem 0.5rem; text-align: right; }
+       color: #222; overflow-wrap: anywhere; }
+.table-scroll { overflow-x: auto; max-width: 100%; margin: 0.5rem 0 1.5rem; }
+table { border-collapse: collapse; font-size: 0.85rem; overflow-wrap: normal; }
+pre { overflow-x: auto; }
+th, td { border: 1px solid #ccc; padding: 0.2rem 0.4rem; text-align: right; }
+td:not(.text) { white-space: nowrap; }
 th { background: #f0f0f0; }
 td.text, th.text { text-align: left; }
 .status-completed { color: #176117; } .status-diverged { color: #b35c00; font-weight: bold; }
@@ -68,29 +74,10 @@ def _escape(value: Any) -> str:
 
 def table_html(table: pd.DataFrame, links: Mapping[str, str] | None = None,
                link_column: str = "case") -> str:
-    """A DataFrame as a plain HTML table; ``links`` maps values of
-    ``link_column`` to hrefs; status cells get a class for colour."""
-    links = links or {}
-    columns = list(table.columns)
-    head = "".join(f"<th class='text'>{_escape(c)}</th>" for c in columns)
-    rows = []
-    for _, row in table.iterrows():
-        cells = []
-        for column in columns:
-            value = row[column]
-            if isinstance(value, float):
-                text = "" if pd.isna(value) else f"{value:.4g}"
-            else:
-                text = _escape(value)
-            numeric = isinstance(value, (int, float, np.number)) and not isinstance(value, bool)
-            css = "" if numeric else "text"
-            if column == "status":
-                css += f" status-{_escape(value)}"
-            if column == link_column and str(value) in links:
-                text = f"<a href='{_escape(links[str(value)])}'>{text}</a>"
-            cells.append(f"<td class='{css.strip()}'>{text}</td>")
-        rows.append("<tr>" + "".join(cells) + "</tr>")
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
+    """A DataFrame as a plain HTML table in its own scroll box
+    (:func:`sph.study.formatting.table_html`): errors in percent, numbers with 2-3
+    significant digits, ``links`` maps values of ``link_column`` to hrefs."""
+    return formatting.table_html(table, links=links, link_column=link_column)
 
 
 def benchmark_seconds(results_dir: str | Path) -> float:
@@ -104,9 +91,11 @@ def benchmark_seconds(results_dir: str | Path) -> float:
     return total
 
 
-SUMMARY_COLUMNS = ("case", "status", "divergence_reason", "fluid_particles", "mean_neighbours",
-                   "steps", "wall_seconds", "error_l2_final", "error_l2_mean",
-                   "error_thesis_final", "error_thesis_mean", "error_max_final")
+#: The case table's columns after the grid values: outcome and errors first (what a
+#: reader compares), then size and cost.
+SUMMARY_COLUMNS = ("case", "status", "divergence_reason", "error_l2_final", "error_l2_mean",
+                   "error_thesis_final", "error_thesis_mean", "error_max_final",
+                   "fluid_particles", "mean_neighbours", "steps", "wall_seconds")
 
 
 def _study_section(study: str, spec: Mapping[str, Any], results: Path, report_dir: Path,
@@ -137,7 +126,9 @@ def _study_section(study: str, spec: Mapping[str, Any], results: Path, report_di
         if page.exists():
             links[str(case)] = _rel(page, report_dir)
     columns = [c for c in ("case", *grid, *SUMMARY_COLUMNS[1:]) if c in cases.columns]
-    parts.append("<h3>Cases</h3>" + table_html(cases[columns], links))
+    parts.append("<h3>Cases</h3><p>Errors in percent: <code>*_final</code> at the last "
+                 "output, <code>*_mean</code> averaged over output times.</p>"
+                 + formatting.table_html(cases[columns], links=links, drop_empty=True))
     thesis_file = tables / "thesis_comparison.csv"
     comparison = pd.read_csv(thesis_file) if thesis_file.stat().st_size > 1 else pd.DataFrame()
     if len(comparison):
@@ -192,7 +183,7 @@ Snakemake benchmark files, this page excluded).</p>
 <h2>Studies</h2><ul>{toc}</ul>
 {extra}
 {''.join(sections)}
-<h2>Software</h2><table><tbody>{version_rows}</tbody></table>
+<h2>Software</h2>{formatting.scroll_box(f"<table><tbody>{version_rows}</tbody></table>")}
 <h2>Config</h2><pre>{config_text}</pre>
 </body></html>
 """

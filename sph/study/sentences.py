@@ -12,6 +12,7 @@ import pandas as pd
 
 from .analysis import (ACCURATE, _numeric, _sort_values, pareto_front, percent,
                        recommendation, scene_groups, usable)
+from .formatting import significant
 
 
 def _scene_lead(scene: str, text: str) -> str:
@@ -39,10 +40,10 @@ def _tradeoff_sentence(cases: pd.DataFrame, error: str) -> str:
             f"{len(table)} completed cases, {kernels.iloc[0]} of them with the "
             f"{kernels.index[0]} kernel; the most accurate case, {best['kernel']} at "
             f"{int(best['particles_across'])} particles across, reaches "
-            f"{percent(float(best[error]))} in {float(best['wall_seconds']):.2g} s")
+            f"{percent(float(best[error]))} in {significant(best['wall_seconds'], 2)} s")
     if rec["reached"]:
         text += (f", while 1 % is reached most cheaply by {rec['setting']} in "
-                 f"{rec['cost']:.2g} s.")
+                 f"{significant(rec['cost'], 2)} s.")
     else:
         text += ", and no case reaches 1 %."
     return text
@@ -91,13 +92,13 @@ def lean_sentence(lengths: pd.DataFrame, snapshots: Mapping[str, float] | None =
     particles = float(np.median(lengths["particle_ratio"]))
     finest = lengths.loc[_numeric(lengths["particle_ratio"]).idxmax()]
     text = (f"The shortest periodic segment reproduces the 3-diameter segment's error to within "
-            f"{100 * diff:.2g} % (relative) while running {cost:.2g} times faster "
-            f"(median; it has {particles:.2g} times fewer particles; "
-            f"{float(finest['cost_ratio']):.2g} times for {float(finest['particle_ratio']):.2g} "
+            f"{percent(diff)} (relative) while running {significant(cost, 2)} times faster "
+            f"(median; it has {significant(particles, 2)} times fewer particles; "
+            f"{significant(finest['cost_ratio'], 2)} times for {significant(finest['particle_ratio'], 2)} "
             f"times fewer at the finest resolution, where the fixed cost of a step matters least)")
     if snapshots:
         text += (f", and keeping particle snapshots at 2 of {snapshots['outputs']} output times "
-                 f"makes a case file {snapshots['saving_factor']:.2g} times smaller")
+                 f"makes a case file {significant(snapshots['saving_factor'], 2)} times smaller")
     return text + "."
 
 
@@ -111,7 +112,8 @@ def scale_sentence(effect: pd.DataFrame) -> str:
                if fixed > 1.2 and abs(prop - 1) < abs(fixed - 1) else
                "so holding h fixed does not explain a scale effect on its own")
     text = (f"Error at D = 1 mm over error at D = 2 mm (median over kernels and particle counts): "
-            f"{fixed:.3g} with the thesis's fixed h, {prop:.3g} with h proportional to the "
+            f"{significant(fixed, missing='n/a')} with the thesis's fixed h, "
+            f"{significant(prop, missing='n/a')} with h proportional to the "
             f"spacing, {verdict}")
     if len(lost):
         text += ("; " + ", ".join(f"{r.kernel} {r.particles} ({r.smoothing})" for r in lost.itertuples())

@@ -18,6 +18,8 @@ import yaml
 from sph import params as sph_params
 from sph.io import attribute
 
+from . import formatting
+
 #: Case outcomes as they appear in tables and the report.
 STATUSES = ("completed", "diverged", "failed")
 #: The three error metrics every case file carries over time.
@@ -225,7 +227,7 @@ def _cell(status: str, error: float) -> str:
         return "Diverge"
     if status == "failed":
         return "failed"
-    return "-" if error is None or not np.isfinite(error) else f"{100 * error:.2f} %"
+    return formatting.percent(error, missing="-")
 
 
 def thesis_tables(comparison: pd.DataFrame) -> dict[str, pd.DataFrame]:
@@ -239,7 +241,7 @@ def thesis_tables(comparison: pd.DataFrame) -> dict[str, pd.DataFrame]:
             first = by_particles.iloc[0]
             row = {"particles": int(particles),
                    "neighbours (thesis)": int(first["thesis_neighbours"]),
-                   "neighbours (ours)": f"{by_particles['mean_neighbours'].mean():.1f}"}
+                   "neighbours (ours)": formatting.significant(by_particles["mean_neighbours"].mean())}
             for _, entry in by_particles.sort_values("kernel").iterrows():
                 kernel = entry["kernel"]
                 row[f"{kernel}: thesis"] = _cell(entry["thesis_status"], entry["thesis_error"])
