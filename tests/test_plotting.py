@@ -65,6 +65,7 @@ def test_error_vs_time_one_line_per_metric_and_divergence_marker(runs):
     (ax,) = plotting.error_vs_time(ds).axes
     assert len(ax.lines) == 3
     assert all(len(line.get_xdata()) == ds.sizes["time"] for line in ax.lines)
+    assert ax.get_yscale() == "log"  # errors span decades
     (ax,) = plotting.error_vs_time(diverged).axes
     assert diverged.attrs["status"] == "diverged"
     assert len(ax.lines) == 3 + 1  # three metrics and the divergence time
@@ -88,12 +89,29 @@ def test_error_vs_particles_one_line_per_kernel(runs, tmp_path):
     points = sum(len(line.get_xdata()) for line in ax.lines)
     assert points == 2  # the diverged quintic case is not on the line ...
     assert len(ax.collections) == 1  # ... but drawn as a cross
+    assert (ax.get_xscale(), ax.get_yscale()) == ("log", "log")
+
+
+def test_error_vs_particles_draws_a_case_without_error_at_the_bottom():
+    import pandas as pd
+
+    cases = pd.DataFrame({"kernel": ["quintic"] * 3, "diameter": [1e-3] * 3,
+                          "fluid_particles": [100, 400, 1600],
+                          "status": ["completed", "completed", "failed"],
+                          "error_thesis_final": [2e-5, 5e-6, float("nan")]})
+    (ax,) = plotting.error_vs_particles(cases).axes
+    (cross,) = ax.collections
+    assert list(cross.get_offsets()[:, 0]) == [1600]
+    assert cross.get_transform() != ax.transData  # y in axes units, x in data
+    low, high = ax.get_ylim()
+    assert low < 100 * 5e-6 and high > 100 * 2e-5 and low > 0
 
 
 def test_error_time_overlay_one_line_per_case(runs, tmp_path):
     _, timeseries = _tables(runs, tmp_path)
     (ax,) = plotting.error_time_overlay(timeseries, metric="error_l2").axes
     assert len(ax.lines) == 3
+    assert ax.get_yscale() == "log"
 
 
 def test_thesis_vs_ours_three_bars_per_cell(runs, tmp_path):
@@ -108,6 +126,25 @@ def test_thesis_vs_ours_three_bars_per_cell(runs, tmp_path):
     assert len(comparison) == 2
     (ax,) = plotting.thesis_vs_ours(comparison).axes
     assert len(ax.patches) == 3 * 2
+
+
+def test_thesis_bars_are_on_a_log_axis_that_shows_our_smallest_and_its_largest():
+    import pandas as pd
+
+    comparison = pd.DataFrame({"kernel": ["gaussian", "quadratic", "gaussian"],
+                               "particles": [900, 900, 6400], "diameter": [1e-3] * 3,
+                               "thesis_error": [0.1426, 0.10, float("nan")],
+                               "thesis_status": ["completed", "completed", "diverged"],
+                               "error_thesis_final": [2e-5, 1e-3, 3e-5],
+                               "error_thesis_mean": [8e-4, 1.4e-3, 1e-4],
+                               "status": ["completed"] * 3})
+    (ax,) = plotting.thesis_vs_ours(comparison).axes
+    assert ax.get_yscale() == "log"
+    low, high = ax.get_ylim()
+    assert low < 100 * 2e-5 and high > 100 * 0.1426  # 0.002 % and 14.26 % both on the axis
+    heights = sorted(p.get_height() for p in ax.patches if p.get_height() > 0)
+    assert heights[0] == pytest.approx(100 * 2e-5) and heights[-1] == pytest.approx(14.26)
+    assert [t.get_text() for t in ax.texts] == ["Diverge"]
 
 
 def test_error_against_particles_draws_one_line_per_scene_and_kernel():

@@ -157,8 +157,8 @@ def scene_quantities(ds: xr.Dataset) -> plt.Figure | None:
 
 
 def error_vs_time(ds: xr.Dataset, metrics: Sequence[str] | None = None) -> plt.Figure:
-    """The error metrics over time, one line per metric present with finite values (percent);
-    a diverged case gets a dashed vertical line at the divergence time."""
+    """The error metrics over time, one line per metric present with finite values (percent,
+    log axis); a diverged case gets a dashed vertical line at the divergence time."""
     fig, ax = plt.subplots(figsize=(6.4, 3.8), layout="constrained")
     if metrics is None:  # the three common errors and the scene's own (error_decay, ...)
         metrics = list(METRIC_LABELS) + sorted(
@@ -172,10 +172,19 @@ def error_vs_time(ds: xr.Dataset, metrics: Sequence[str] | None = None) -> plt.F
         ax.axvline(divergence, color="k", ls="--", lw=0.8, label="diverged")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("error [%]")
+    _log_errors(ax)
     ax.set_title(_title(ds), fontsize=10)
     if ax.lines:
         ax.legend(fontsize=8)
     return fig
+
+
+def _log_errors(ax) -> None:
+    """Errors span decades (0.002 % beside 14 %): a log axis, with a grid to read them
+    off. Zero and NaN values are left out of the line, not drawn at the axis' edge."""
+    ax.set_yscale("log", nonpositive="mask")
+    ax.grid(True, which="major", alpha=0.3)
+    ax.grid(True, which="minor", axis="y", alpha=0.1)
 
 
 def _facets(table: pd.DataFrame, by: str):
@@ -190,9 +199,9 @@ def _facets(table: pd.DataFrame, by: str):
 def error_vs_particles(cases: pd.DataFrame, metric: str = "error_thesis_final",
                        x: str = "fluid_particles", facet: str = "diameter",
                        group: str = "kernel") -> plt.Figure:
-    """Error against particle count: one axes per ``facet`` value, one line per
-    ``group`` value through its completed cases; diverged/failed cases are
-    drawn as separate crosses/squares at their last error (or at the bottom)."""
+    """Error against particle count (log-log): one axes per ``facet`` value, one line
+    per ``group`` value through its completed cases; diverged/failed cases are drawn as
+    separate crosses at their last error, or at the bottom of the axes without one."""
     fig = None
     cases = _by_scene(cases, group)
     for fig, ax, value, part in _facets(cases, facet):
@@ -201,11 +210,18 @@ def error_vs_particles(cases: pd.DataFrame, metric: str = "error_thesis_final",
             done = series[series["status"] == "completed"]
             line, = ax.plot(done[x], 100 * done[metric], marker="o", label=str(name))
             bad = series[series["status"] != "completed"]
-            if len(bad):
-                height = 100 * bad[metric].fillna(0.0)
-                ax.scatter(bad[x], height, marker="x", s=60, color=line.get_color(),
-                           label=f"{name}: diverged/failed")
+            error = pd.to_numeric(bad[metric], errors="coerce") if len(bad) else bad
+            with_error = bad[np.isfinite(error) & (error > 0)] if len(bad) else bad
+            without = bad.drop(with_error.index) if len(bad) else bad
+            style = dict(marker="x", s=60, color=line.get_color(), label=f"{name}: diverged/failed")
+            if len(with_error):
+                ax.scatter(with_error[x], 100 * with_error[metric], **style)
+                style.pop("label")
+            if len(without):  # x in data, y in axes units: at the bottom whatever the range
+                ax.scatter(without[x], np.full(len(without), 0.03), clip_on=False,
+                           transform=ax.get_xaxis_transform(), **style)
         ax.set_xscale("log")
+        _log_errors(ax)
         ax.set_xlabel(x.replace("_", " "))
         ax.set_title(f"{facet} = {value:g}" if isinstance(value, float) else str(value or ""),
                      fontsize=10)
@@ -226,13 +242,14 @@ def _by_scene(table: pd.DataFrame, group: str) -> pd.DataFrame:
 
 def error_time_overlay(timeseries: pd.DataFrame, metric: str = "error_thesis",
                        facet: str = "diameter") -> plt.Figure:
-    """Error over time of every case in a study, one line per case, one axes
+    """Error over time (log axis) of every case in a study, one line per case, one axes
     per ``facet`` value (if the long table has that column)."""
     fig = None
     for fig, ax, value, part in _facets(timeseries, facet):
         for case, series in part.groupby("case", sort=True):
             ax.plot(series["time"], 100 * series[metric], lw=1.2, label=str(case))
         ax.set_xlabel("t [s]")
+        _log_errors(ax)
         ax.set_title(f"{facet} = {value:g}" if isinstance(value, float) else "", fontsize=10)
         if ax.lines:
             ax.legend(fontsize=6)
@@ -241,27 +258,40 @@ def error_time_overlay(timeseries: pd.DataFrame, metric: str = "error_thesis",
 
 
 def thesis_vs_ours(comparison: pd.DataFrame) -> plt.Figure:
-    """Bars per thesis cell: the thesis's error, ours at the final time and
-    ours time-averaged (3 bar groups); cells that diverged are labelled."""
+    """Bars per thesis cell: the thesis's error, ours at the final time and ours
+    time-averaged (3 bar groups), on a log axis so that our 0.002 % and the thesis's
+    14 % are both readable; cells that diverged (or have no value) are labelled."""
     fig, ax = plt.subplots(figsize=(max(6.0, 0.75 * len(comparison) + 2), 4.0),
                            layout="constrained")
     positions = np.arange(len(comparison))
     series = [("thesis", "thesis_error", "0.55"), ("ours, final", "error_thesis_final", "C0"),
               ("ours, time mean", "error_thesis_mean", "C1")]
     width = 0.27
+    drawn = []
     for offset, (label, column, colour) in zip((-width, 0.0, width), series):
-        values = 100 * comparison[column].astype(float).fillna(0.0).to_numpy() \
-            if column in comparison else np.zeros(len(comparison))
-        ax.bar(positions + offset, values, width, label=label, color=colour)
+        values = 100 * pd.to_numeric(comparison[column], errors="coerce").to_numpy(float) \
+            if column in comparison else np.full(len(comparison), np.nan)
+        shown = np.where(np.isfinite(values) & (values > 0), values, np.nan)
+        ax.bar(positions + offset, np.nan_to_num(shown, nan=0.0), width, label=label,
+               color=colour)
+        drawn.append(shown)
+    ax.set_yscale("log")
+    finite = np.concatenate(drawn)
+    finite = finite[np.isfinite(finite)]
+    if finite.size:  # bars start at the axis' bottom: half a decade below the smallest
+        ax.set_ylim(finite.min() / 3, finite.max() * 3)
+    ax.grid(True, which="major", axis="y", alpha=0.3)
+    at_bottom = ax.get_xaxis_transform()  # x in data, y in axes units
     for index, row in enumerate(comparison.itertuples()):
         if row.thesis_status == "diverged":
-            ax.text(index - width, 0.2, "Diverge", rotation=90, fontsize=7, ha="center")
+            ax.text(index - width, 0.02, "Diverge", rotation=90, fontsize=7, ha="center",
+                    va="bottom", transform=at_bottom)
         if row.status != "completed":
-            ax.text(index + width / 2, 0.2, str(row.status), rotation=90, fontsize=7,
-                    ha="center", color="C3")
+            ax.text(index + width / 2, 0.02, str(row.status), rotation=90, fontsize=7,
+                    ha="center", va="bottom", color="C3", transform=at_bottom)
     labels = [f"{r.kernel}\n{r.particles}\nD={r.diameter:g}" for r in comparison.itertuples()]
     ax.set_xticks(positions, labels, fontsize=7)
-    ax.set_ylabel("thesis error metric [%]")
+    ax.set_ylabel("thesis error metric [%] (log)")
     ax.set_title("Thesis Tables 5 and 6 against our runs", fontsize=10)
-    ax.legend(fontsize=8)
+    fig.legend(loc="outside upper center", ncols=3, fontsize=8, frameon=False)  # off the bars
     return fig
