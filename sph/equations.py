@@ -9,6 +9,18 @@ of 2 or 3 floats, 0 = not periodic along that axis), so numba compiles one
 specialisation per dimension and the 2D one never touches a third column.
 Walls are described per wall particle: outward unit normal (from the fluid into
 the wall), distance behind the wall surface and the surface velocity.
+
+Design, in short (the reasons in the docstrings of ``accelerations``,
+``extrapolate_walls`` and ``quadratic_difference``): the viscous term is Morris,
+Fox & Zhu's laminar form with mu = rho nu and no analytic term is ever added to the
+particles; the Laplacian correction removes the resolution-independent viscosity
+error of a kernel sum at fixed h/dx (trace form, or the 2D tensor form where lattice
+rows slide past each other); the quadratic wall model is exact for the steady
+channel, pipe and Couette profiles, where Morris's linear and Adami's mirror walls
+are not; the wall pressure takes its head term from the body force's wall-normal
+part only; a background pressure keeps the pair forces repulsive where rows slide.
+Their effect on the error is measured by the studies ``tradeoff*`` and
+``extremes_c``, ``extremes_re`` of ``config/extended.yaml``.
 """
 from __future__ import annotations
 

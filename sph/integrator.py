@@ -1,4 +1,16 @@
-"""Time step and the kick-drift-kick update, second order for velocity-dependent forces."""
+"""Time step and the kick-drift-kick update, second order for velocity-dependent forces.
+
+The forces of a step see the predicted end-of-step velocity v_n + dt a_n, so the
+velocity update is the trapezoidal rule and second order for the viscous term too
+(plain kick-drift-kick evaluates it at the half-step velocity and is first order).
+The step reuses the previous force pass's acceleration, so it is stable only for
+|lambda_max| dt <= 1; the wall term stiffens with the number of wall layers, so the
+viscous limit is divided by layers / 3 beyond three (``stable_time_step``). A
+continuity density follows the same scheme, rho_{n+1} = rho_n + dt (D_n + D_{n+1}) / 2,
+its rate computed in the force pass. The step size's effect on error and stability is
+measured by the study ``extremes_dt`` of ``config/extended.yaml``
+(page ``extremes/analysis.html``).
+"""
 from __future__ import annotations
 
 import math

@@ -5,6 +5,17 @@ dimensionless shape f, ``support`` is the cut-off radius in units of h and
 ``sigma[dim]`` the exact normalisation in 1, 2 and 3 dimensions, stated once
 here. The numba loops call ``shape`` and ``shape_derivative`` with the kernel's
 integer ``code`` so one compiled loop serves every kernel.
+
+Each kernel also carries its defaults per dimension, each field with the reason
+beside it: h/dx (in 2D every kernel reaches about 20 neighbours, the smallest
+support that keeps the count robust, since with the Laplacian correction the error
+comes from the wall extrapolation across the support; in 3D a wider support removes
+the quadrature bias the pipe's rings leave), dt_factor (the largest stable factor,
+with a margin) and the background pressure where rows slide (enough to keep them a
+lattice, not so much that its drag shows). How accurate and stable these defaults
+are now is measured by the studies ``tradeoff*`` (accuracy, order, cost per kernel)
+and ``extremes_dt``, ``extremes_h``, ``extremes_re`` of ``config/extended.yaml``
+(pages ``tradeoff/analysis.html`` and ``extremes/analysis.html``).
 """
 from __future__ import annotations
 

@@ -17,6 +17,16 @@ Gather loops like sph.equations (every loop writes only its own particle's entry
 * Relaxation before t = 0 (the packing stage of SPHinXsys, Zhu, Zhang & Hu 2021, CPC 258):
   the same shifting, driven by the concentration gradient alone with the walls fixed,
   until the kernel-summed density of the layout is nearly uniform.
+
+When ``auto`` turns them on (sph.solver.remedies): relaxation and shifting for a
+disordered start (random layout or jitter > 0); shifting, continuity density and
+density diffusion for the Taylor-Green vortex, whose particles leave any lattice;
+nothing on a lattice channel, which runs bit for bit as with ``none``. Shifting stays
+off where lattice rows slide past the walls (the channel at Re 100): there the shift's
+diffusivity A h U dt at the default A exceeds the explicit diffusion's stability limit,
+and a smaller A trades the rows' instability for a vibration of its own. Measured by
+the studies ``extremes_layout``, ``extremes_jitter``, ``extremes_shifting``,
+``extremes_relaxation`` and ``tradeoff_taylor_green*`` of ``config/extended.yaml``.
 """
 from __future__ import annotations
 
