@@ -96,139 +96,109 @@ def _looks_numeric(text: str) -> bool:
 
 _P = Parameter
 PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
-    _P("scene", "poiseuille", "-", str, "flow (sph/scenes/): poiseuille = start-up planar channel "
-       "(the thesis's model), pipe = start-up flow in a 3D circular pipe, couette = start-up "
-       "plane Couette flow, taylor_green = decaying 2D vortex in a periodic box", choices=SCENES),
+    _P("scene", "poiseuille", "-", str, "the flow (sph/scenes/): planar channel, 3D circular "
+       "pipe, plane Couette flow or decaying 2D vortex in a periodic box", choices=SCENES),
     _P("kernel", "quintic", "-", str, "smoothing kernel", choices=KERNELS),
     _P("particles", 2500, "-", int, "fluid particles in the segment, as the thesis counts them "
-       "(isotropic spacing: particles across ~ sqrt(particles / length_ratio), in the pipe "
-       "(4 particles / (pi length_ratio))^(1/3)); null when "
-       "particles_across is given", 4, 10_000_000, nullable=True),
-    _P("particles_across", None, "-", int, "fluid particles across D (channel width, pipe "
-       "diameter, Couette gap, Taylor-Green box side); overrides particles", 2, 10_000, nullable=True),
-    _P("diameter", 1e-3, "m", float, "D: channel width (walls at y = +-D/2), pipe "
-       "diameter, Couette gap or Taylor-Green box side", 0.0, 100.0,
+       "(sets the spacing; null when particles_across is given)", 4, 10_000_000, nullable=True),
+    _P("particles_across", None, "-", int, "fluid particles across D; overrides particles",
+       2, 10_000, nullable=True),
+    _P("diameter", 1e-3, "m", float, "D: channel width, pipe diameter, Couette gap or "
+       "Taylor-Green box side", 0.0, 100.0,
        exclusive_minimum=True),
-    _P("length_ratio", 3.0, "-", float, "periodic segment length / diameter (the thesis's Lr); "
-       "0 = the shortest segment the kernel support allows", 0.0, 1000.0),
-    _P("h_over_dx", None, "-", float, "smoothing length / particle spacing "
-       "(null = the kernel's default, see sph.kernels)", 0.5, 4.0, nullable=True),
-    _P("smoothing_length", None, "m", float, "smoothing length h; overrides h_over_dx "
-       "(the thesis fixed h = 1.73e-4 m)", 0.0, 100.0, exclusive_minimum=True, nullable=True),
+    _P("length_ratio", 3.0, "-", float, "periodic segment length / D (the thesis's Lr); 0 = "
+       "the shortest the kernel support allows", 0.0, 1000.0),
+    _P("h_over_dx", None, "-", float, "smoothing length / particle spacing (null = the "
+       "kernel's default, sph.kernels)", 0.5, 4.0, nullable=True),
+    _P("smoothing_length", None, "m", float, "smoothing length h; overrides h_over_dx",
+       0.0, 100.0, exclusive_minimum=True, nullable=True),
     _P("viscosity", 1e-6, "m2 s-1", float, "kinematic viscosity nu", 0.0, 1.0,
        exclusive_minimum=True),
     _P("density", 1000.0, "kg m-3", float, "rest density rho0", 0.0, 1e5, exclusive_minimum=True),
-    _P("v0", 1.25e-5, "m s-1", float, "steady centre-line velocity (poiseuille: F = "
-       "2 nu v0 / d^2, thesis eq. 1.48; pipe: F = 4 nu v0 / R^2), wall speed (couette) or "
-       "vortex amplitude (taylor_green)", 0.0, 1e3, exclusive_minimum=True),
+    _P("v0", 1.25e-5, "m s-1", float, "steady centre-line velocity (poiseuille, pipe), wall "
+       "speed (couette) or vortex amplitude (taylor_green)", 0.0, 1e3, exclusive_minimum=True),
     _P("body_force", None, "m s-2", float, "body force along x (null = from v0 and forcing)",
        -1e6, 1e6, nullable=True),
-    _P("forcing", "v0", "-", str, "what the derived body force matches: v0 = the steady "
-       "centre-line velocity v0 in this scene (channel F = 2 nu v0 / d^2, pipe 4 nu v0 / R^2); "
-       "thesis = the planar channel's F = 2 nu v0 / d^2 in every scene (the thesis's driving: "
-       "a round pipe then reaches v0 / 2)", choices=("v0", "thesis")),
+    _P("forcing", "v0", "-", str, "the derived body force: v0 = the one that reaches v0 in "
+       "this scene; thesis = the planar channel's F = 2 nu v0 / d^2 in every scene",
+       choices=("v0", "thesis")),
     _P("eos", "tait", "-", str, "equation of state", choices=("tait", "linear")),
     _P("gamma", 7.0, "-", float, "Tait exponent", 1.0, 20.0),
-    _P("sound_speed_factor", 10.0, "-", float, "artificial sound speed c0 / reference speed "
-       "(v0, or the steady centre-line velocity of an overridden body force)", 0.0, 1e6,
+    _P("sound_speed_factor", 10.0, "-", float, "artificial sound speed c0 / reference speed",
+       0.0, 1e6,
        exclusive_minimum=True),
-    _P("density_method", "auto", "-", str, "density from kernel summation or the "
-       "continuity equation; auto = continuity for scene taylor_green (it starts from the "
-       "vortex's pressure and, with density diffusion and shifting, stays accurate at Re 100; "
-       "README), summation otherwise", choices=("auto", "summation", "continuity")),
-    _P("eta2", 1e-4, "-", float, "Morris viscosity regularisation eta^2 / h^2 "
-       "(Morris 1997 used 0.01; see README for its measured effect)", 0.0, 1.0,
+    _P("density_method", "auto", "-", str, "density from kernel summation or the continuity "
+       "equation; auto = continuity for taylor_green, summation otherwise",
+       choices=("auto", "summation", "continuity")),
+    _P("eta2", 1e-4, "-", float, "Morris viscosity regularisation eta^2 / h^2", 0.0, 1.0,
        exclusive_minimum=True),
     _P("laplacian_correction", True, "-", bool, "scale the viscous term so the kernel's "
-       "discrete second moment is exact (see README 'Accuracy')"),
-    _P("laplacian_correction_form", "auto", "-", str, "form of the Laplacian correction: "
-       "trace = one scale per particle (the trace of the second moment); tensor = 2D only, a "
-       "2 x 2 matrix per particle that makes the second moment the identity, exact for every "
-       "quadratic field (rows sliding past each other weaken the trace-corrected d2u/dy2 by "
-       "up to 0.55 %, quintic; see sph.equations.tensor_correction; ~35 % more a step); "
-       "auto = tensor where rows slide (a 2D scene with walls and a shear strain "
-       "v0 t_end / D > 0.01), trace elsewhere (taylor_green: tensor measured worse at 25 "
-       "across, 0.54 % against 0.42 % L2)", choices=("auto", "trace", "tensor")),
-    _P("background_pressure", None, "-", float, "constant background pressure of the "
-       "pressure gradient / (rho0 U^2), U = reference speed: keeps the pair forces repulsive "
-       "where rows of particles slide past each other, at the price of a zeroth-order error "
-       "(null = the kernel's value where rows slide: a scene with walls and a shear strain "
-       "v0 t_end / D > 0.01, see sph.kernels; 0 elsewhere)",
+       "discrete second moment is exact"),
+    _P("laplacian_correction_form", "auto", "-", str, "form of the Laplacian correction: trace "
+       "= one factor per particle, tensor = a 2 x 2 matrix (2D); auto = tensor where rows "
+       "slide", choices=("auto", "trace", "tensor")),
+    _P("background_pressure", None, "-", float, "pressure added in the pressure gradient, / "
+       "(rho0 U^2); null = the kernel's value where rows slide (sph.solver), else 0",
        0.0, 1000.0, nullable=True),
-    _P("smoothing_correction", "auto", "-", str, "fourth-order viscous term L_h - c L_h^2 "
-       "(c from the kernel's moments, the one-step-old L_h u; fluid pairs only, see "
-       "sph.equations.accelerations): auto = on where the scene asks for it (taylor_green: "
-       "the kernel Laplacian is 0.64 % weak for its mode at 50 across), off elsewhere",
+    _P("smoothing_correction", "auto", "-", str, "fourth-order viscous term L_h - c L_h^2; "
+       "auto = where the scene asks for it (taylor_green)",
        choices=("auto", "none", "on")),
-    _P("wall_velocity", "quadratic", "-", str, "wall-particle velocity for the viscous term: "
-       "wall-normal quadratic extrapolation with the curvature the momentum balance gives at "
-       "a no-slip wall (see sph.equations), "
-       "per-pair linear extrapolation (Morris 1997) or Shepard mirror (Adami 2012)",
+    _P("wall_velocity", "quadratic", "-", str, "wall-particle velocity in the viscous term: "
+       "wall-normal quadratic, linear (Morris 1997) or mirror (Adami 2012) extrapolation",
        choices=("quadratic", "morris", "adami")),
     _P("wall_layers", None, "-", int, "wall particle layers (null = enough for the kernel "
        "support)", 1, 50, nullable=True),
-    _P("walls", True, "-", bool, "poiseuille: no-slip walls at y = +-D/2; false = "
-       "periodic in y too (exact solution u = F t)"),
-    _P("artificial_viscosity", 0.0, "-", float, "Monaghan artificial viscosity alpha "
-       "(thesis eq. 1.45; 0 = off)", 0.0, 10.0),
+    _P("walls", True, "-", bool, "poiseuille: no-slip walls at y = +-D/2; false = periodic in "
+       "y too"),
+    _P("artificial_viscosity", 0.0, "-", float, "Monaghan artificial viscosity alpha (0 = off)",
+       0.0, 10.0),
     _P("t_end", 0.6, "s", float, "simulated time", 0.0, 1e4, exclusive_minimum=True),
     _P("output_interval", 0.01, "s", float, "time between measurements", 0.0, 1e4,
        exclusive_minimum=True),
-    _P("dt_factor", None, "-", float, "time step / stable estimate "
-       "min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu / max(1, wall layers / 3)) (null = "
-       "the kernel's default, and twice it on the sound-speed term in 2D, see sph.kernels)", 0.0, 100.0, exclusive_minimum=True, nullable=True),
-    _P("particle_mass", "consistent", "-", str, "fluid particle masses: consistent = scaled "
-       "until the initial summation density is rho0 at every particle (no start-up pressure "
-       "on rings, near curved walls or in disorder); lattice = rho0 x the particle's volume "
-       "on the ideal lattice", choices=("consistent", "lattice")),
-    _P("shifting", "auto", "-", str, "particle shifting during the run (delta-plus shifting, "
-       "Sun et al. 2017, with the Taylor correction of Lind et al. 2012; see "
-       "sph.regularisation): auto = on for a disordered layout (random, jitter > 0) or "
-       "scene taylor_green, off on a lattice in the channels",
+    _P("dt_factor", None, "-", float, "time step / the stable estimate of sph.integrator (null "
+       "= the kernel's default, sph.kernels)", 0.0, 100.0, exclusive_minimum=True, nullable=True),
+    _P("particle_mass", "consistent", "-", str, "consistent = masses scaled so the initial "
+       "summation density is rho0 everywhere; lattice = rho0 x the ideal lattice volume",
+       choices=("consistent", "lattice")),
+    _P("shifting", "auto", "-", str, "delta-plus particle shifting during the run; auto = on "
+       "for a disordered layout or taylor_green",
        choices=("auto", "none", "on")),
-    _P("shifting_coefficient", 16.0, "-", float, "A of the shifting diffusivity D = A h U dt "
-       "(U = reference speed; Sun et al. 2017's CFL Ma (2h)^2 is A = 4; 16 measured best for "
-       "Taylor-Green at Re 100: 1.4 % L2 against 8 % at 4 by t v0/L = 0.2)", 0.0, 1000.0,
+    _P("shifting_coefficient", 16.0, "-", float, "A of the shifting diffusivity D = A h U dt",
+       0.0, 1000.0,
        exclusive_minimum=True),
-    _P("shifting_interval", 1, "-", int, "shift every this many steps, by the diffusivity of "
-       "as many steps (D = A h U k dt), to save shifting passes", 1, 100),
-    _P("density_diffusion", None, "-", float, "delta of the density diffusion term "
-       "(Molteni & Colagrossi 2009) with continuity density (null = 0.1 with continuity "
-       "density, 0 with summation, where it has no meaning)", 0.0, 1.0, nullable=True),
+    _P("shifting_interval", 1, "-", int, "shift every this many steps, with that many steps' "
+       "diffusivity", 1, 100),
+    _P("density_diffusion", None, "-", float, "delta of the delta-SPH density diffusion (null "
+       "= 0.1 with continuity density, 0 with summation)", 0.0, 1.0, nullable=True),
     _P("density_diffusion_form", "auto", "-", str, "density difference of the density "
-       "diffusion: molteni = rho_a - rho_b (Molteni & Colagrossi 2009; it also diffuses a "
-       "physical pressure field), antuono = minus the mean density gradient along r_ab "
-       "(Antuono et al. 2010; zero for a linear density field; measured in taylor_green Re 100 "
-       "t v0/L = 2: better at 25 across, worse at 50, README); auto = antuono where the "
-       "scene asks for it (none does yet), molteni elsewhere", choices=("auto", "molteni", "antuono")),
-    _P("relaxation", "auto", "-", str, "settle the fluid particles before t = 0 by shifting "
-       "along the concentration gradient, walls fixed (then the consistent masses): auto = on "
-       "for a random layout or jitter > 0", choices=("auto", "none", "on")),
-    _P("relaxation_iterations", 500, "-", int, "most relaxation iterations (each costs about "
-       "one density pass; stops earlier once the kernel sum is within 1 % of the lattice's)",
+       "diffusion: molteni = rho_a - rho_b, antuono = less the mean gradient; auto = the "
+       "scene's choice", choices=("auto", "molteni", "antuono")),
+    _P("relaxation", "auto", "-", str, "settle the fluid particles before t = 0, walls fixed; "
+       "auto = on for a random layout or jitter > 0", choices=("auto", "none", "on")),
+    _P("relaxation_iterations", 500, "-", int, "most relaxation iterations",
        1, 100_000),
     _P("layout", "lattice", "-", str, "initial particle layout (lattice = isotropic; the "
        "others are the thesis's)", choices=LAYOUTS),
-    _P("jitter", 0.0, "-", float, "random displacement of each initial fluid particle, "
-       "as a fraction of the spacing (uniform in a square)", 0.0, 0.5),
+    _P("jitter", 0.0, "-", float, "random displacement of each initial fluid particle / "
+       "spacing", 0.0, 0.5),
     _P("seed", 0, "-", int, "seed for the random layout and the jitter", 0, 2**32 - 1),
-    _P("profile_bins", None, "-", int, "bins of the velocity profile across y (or "
-       "along r in the pipe; null = particles across, half of them in the pipe)", 2, 10_000, nullable=True),
+    _P("profile_bins", None, "-", int, "bins of the velocity profile across y or along r (null "
+       "= from particles across)", 2, 10_000, nullable=True),
     _P("density_tolerance", 0.1, "-", float, "diverged when max |rho/rho0 - 1| exceeds this",
        0.0, 10.0, exclusive_minimum=True),
-    _P("speed_bound", 10.0, "-", float, "diverged when a particle speed exceeds this "
-       "x the reference speed (see sound_speed_factor)",
+    _P("speed_bound", 10.0, "-", float, "diverged when a particle speed exceeds this x the "
+       "reference speed",
        1.0, 1e9),
-    _P("neighbour_skin", None, "-", float, "Verlet-list skin / particle spacing (null = 0.5 "
-       "in 2D, 0.25 in 3D)", 0.0, 5.0, nullable=True),
+    _P("neighbour_skin", None, "-", float, "Verlet-list skin / particle spacing (null = 0.5 in "
+       "2D, 0.25 in 3D)", 0.0, 5.0, nullable=True),
     _P("threads", 1, "-", int, "threads for the particle loops", 1, 256, physics=False),
-    _P("max_memory_mb", None, "MB", float, "refuse the case before any work if its memory "
-       "estimate exceeds this (null = the memory available on this machine; see sph.budget)",
+    _P("max_memory_mb", None, "MB", float, "refuse the case if its memory estimate exceeds "
+       "this (null = the memory available here)",
        0.0, 1e12, exclusive_minimum=True, nullable=True, physics=False),
-    _P("max_steps", 100_000_000, "-", int, "refuse the case before any work if it needs more time "
-       "steps", 1, 1e9, physics=False),
-    _P("max_cpu_hours", 1000.0, "h", float, "refuse a case whose estimated single-thread time "
-       "(pair interactions x steps at 1e8 per second) exceeds this", 0.0, 1e9,
+    _P("max_steps", 100_000_000, "-", int, "refuse the case if it needs more time steps",
+       1, 1e9, physics=False),
+    _P("max_cpu_hours", 1000.0, "h", float, "refuse the case if its estimated single-thread "
+       "time exceeds this", 0.0, 1e9,
        exclusive_minimum=True, physics=False),
 ]}
 

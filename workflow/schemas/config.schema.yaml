@@ -19,18 +19,16 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'flow (sph/scenes/): poiseuille = start-up planar channel (the thesis''s
-                    model), pipe = start-up flow in a 3D circular pipe, couette = start-up plane Couette
-                    flow, taylor_green = decaying 2D vortex in a periodic box [-]'
+                  description: 'the flow (sph/scenes/): planar channel, 3D circular pipe, plane Couette
+                    flow or decaying 2D vortex in a periodic box [-]'
                   type: string
                   enum:
                   - poiseuille
                   - pipe
                   - couette
                   - taylor_green
-                description: 'values to sweep: flow (sph/scenes/): poiseuille = start-up planar channel
-                  (the thesis''s model), pipe = start-up flow in a 3D circular pipe, couette = start-up
-                  plane Couette flow, taylor_green = decaying 2D vortex in a periodic box [-]'
+                description: 'values to sweep: the flow (sph/scenes/): planar channel, 3D circular pipe,
+                  plane Couette flow or decaying 2D vortex in a periodic box [-]'
               kernel:
                 type: array
                 minItems: 1
@@ -50,61 +48,57 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'fluid particles in the segment, as the thesis counts them (isotropic spacing:
-                    particles across ~ sqrt(particles / length_ratio), in the pipe (4 particles / (pi
-                    length_ratio))^(1/3)); null when particles_across is given [-]'
+                  description: fluid particles in the segment, as the thesis counts them (sets the spacing;
+                    null when particles_across is given) [-]
                   type:
                   - integer
                   - 'null'
                   minimum: 4
                   maximum: 10000000
                 description: 'values to sweep: fluid particles in the segment, as the thesis counts them
-                  (isotropic spacing: particles across ~ sqrt(particles / length_ratio), in the pipe (4
-                  particles / (pi length_ratio))^(1/3)); null when particles_across is given [-]'
+                  (sets the spacing; null when particles_across is given) [-]'
               particles_across:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: fluid particles across D (channel width, pipe diameter, Couette gap, Taylor-Green
-                    box side); overrides particles [-]
+                  description: fluid particles across D; overrides particles [-]
                   type:
                   - integer
                   - 'null'
                   minimum: 2
                   maximum: 10000
-                description: 'values to sweep: fluid particles across D (channel width, pipe diameter,
-                  Couette gap, Taylor-Green box side); overrides particles [-]'
+                description: 'values to sweep: fluid particles across D; overrides particles [-]'
               diameter:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'D: channel width (walls at y = +-D/2), pipe diameter, Couette gap or Taylor-Green
-                    box side [m]'
+                  description: 'D: channel width, pipe diameter, Couette gap or Taylor-Green box side
+                    [m]'
                   type: number
                   exclusiveMinimum: 0.0
                   maximum: 100.0
-                description: 'values to sweep: D: channel width (walls at y = +-D/2), pipe diameter, Couette
-                  gap or Taylor-Green box side [m]'
+                description: 'values to sweep: D: channel width, pipe diameter, Couette gap or Taylor-Green
+                  box side [m]'
               length_ratio:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: periodic segment length / diameter (the thesis's Lr); 0 = the shortest
-                    segment the kernel support allows [-]
+                  description: periodic segment length / D (the thesis's Lr); 0 = the shortest the kernel
+                    support allows [-]
                   type: number
                   minimum: 0.0
                   maximum: 1000.0
-                description: 'values to sweep: periodic segment length / diameter (the thesis''s Lr);
-                  0 = the shortest segment the kernel support allows [-]'
+                description: 'values to sweep: periodic segment length / D (the thesis''s Lr); 0 = the
+                  shortest the kernel support allows [-]'
               h_over_dx:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: smoothing length / particle spacing (null = the kernel's default, see sph.kernels)
+                  description: smoothing length / particle spacing (null = the kernel's default, sph.kernels)
                     [-]
                   type:
                   - number
@@ -112,21 +106,19 @@ properties:
                   minimum: 0.5
                   maximum: 4.0
                 description: 'values to sweep: smoothing length / particle spacing (null = the kernel''s
-                  default, see sph.kernels) [-]'
+                  default, sph.kernels) [-]'
               smoothing_length:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: smoothing length h; overrides h_over_dx (the thesis fixed h = 1.73e-4 m)
-                    [m]
+                  description: smoothing length h; overrides h_over_dx [m]
                   type:
                   - number
                   - 'null'
                   exclusiveMinimum: 0.0
                   maximum: 100.0
-                description: 'values to sweep: smoothing length h; overrides h_over_dx (the thesis fixed
-                  h = 1.73e-4 m) [m]'
+                description: 'values to sweep: smoothing length h; overrides h_over_dx [m]'
               viscosity:
                 type: array
                 minItems: 1
@@ -152,15 +144,13 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'steady centre-line velocity (poiseuille: F = 2 nu v0 / d^2, thesis eq.
-                    1.48; pipe: F = 4 nu v0 / R^2), wall speed (couette) or vortex amplitude (taylor_green)
-                    [m s-1]'
+                  description: steady centre-line velocity (poiseuille, pipe), wall speed (couette) or
+                    vortex amplitude (taylor_green) [m s-1]
                   type: number
                   exclusiveMinimum: 0.0
                   maximum: 1000.0
-                description: 'values to sweep: steady centre-line velocity (poiseuille: F = 2 nu v0 /
-                  d^2, thesis eq. 1.48; pipe: F = 4 nu v0 / R^2), wall speed (couette) or vortex amplitude
-                  (taylor_green) [m s-1]'
+                description: 'values to sweep: steady centre-line velocity (poiseuille, pipe), wall speed
+                  (couette) or vortex amplitude (taylor_green) [m s-1]'
               body_force:
                 type: array
                 minItems: 1
@@ -178,18 +168,14 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'what the derived body force matches: v0 = the steady centre-line velocity
-                    v0 in this scene (channel F = 2 nu v0 / d^2, pipe 4 nu v0 / R^2); thesis = the planar
-                    channel''s F = 2 nu v0 / d^2 in every scene (the thesis''s driving: a round pipe then
-                    reaches v0 / 2) [-]'
+                  description: 'the derived body force: v0 = the one that reaches v0 in this scene; thesis
+                    = the planar channel''s F = 2 nu v0 / d^2 in every scene [-]'
                   type: string
                   enum:
                   - v0
                   - thesis
-                description: 'values to sweep: what the derived body force matches: v0 = the steady centre-line
-                  velocity v0 in this scene (channel F = 2 nu v0 / d^2, pipe 4 nu v0 / R^2); thesis =
-                  the planar channel''s F = 2 nu v0 / d^2 in every scene (the thesis''s driving: a round
-                  pipe then reaches v0 / 2) [-]'
+                description: 'values to sweep: the derived body force: v0 = the one that reaches v0 in
+                  this scene; thesis = the planar channel''s F = 2 nu v0 / d^2 in every scene [-]'
               eos:
                 type: array
                 minItems: 1
@@ -216,131 +202,101 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: artificial sound speed c0 / reference speed (v0, or the steady centre-line
-                    velocity of an overridden body force) [-]
+                  description: artificial sound speed c0 / reference speed [-]
                   type: number
                   exclusiveMinimum: 0.0
                   maximum: 1000000.0
-                description: 'values to sweep: artificial sound speed c0 / reference speed (v0, or the
-                  steady centre-line velocity of an overridden body force) [-]'
+                description: 'values to sweep: artificial sound speed c0 / reference speed [-]'
               density_method:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
                   description: density from kernel summation or the continuity equation; auto = continuity
-                    for scene taylor_green (it starts from the vortex's pressure and, with density diffusion
-                    and shifting, stays accurate at Re 100; README), summation otherwise [-]
+                    for taylor_green, summation otherwise [-]
                   type: string
                   enum:
                   - auto
                   - summation
                   - continuity
                 description: 'values to sweep: density from kernel summation or the continuity equation;
-                  auto = continuity for scene taylor_green (it starts from the vortex''s pressure and,
-                  with density diffusion and shifting, stays accurate at Re 100; README), summation otherwise
-                  [-]'
+                  auto = continuity for taylor_green, summation otherwise [-]'
               eta2:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: Morris viscosity regularisation eta^2 / h^2 (Morris 1997 used 0.01; see
-                    README for its measured effect) [-]
+                  description: Morris viscosity regularisation eta^2 / h^2 [-]
                   type: number
                   exclusiveMinimum: 0.0
                   maximum: 1.0
-                description: 'values to sweep: Morris viscosity regularisation eta^2 / h^2 (Morris 1997
-                  used 0.01; see README for its measured effect) [-]'
+                description: 'values to sweep: Morris viscosity regularisation eta^2 / h^2 [-]'
               laplacian_correction:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
                   description: scale the viscous term so the kernel's discrete second moment is exact
-                    (see README 'Accuracy') [-]
+                    [-]
                   type: boolean
                 description: 'values to sweep: scale the viscous term so the kernel''s discrete second
-                  moment is exact (see README ''Accuracy'') [-]'
+                  moment is exact [-]'
               laplacian_correction_form:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'form of the Laplacian correction: trace = one scale per particle (the
-                    trace of the second moment); tensor = 2D only, a 2 x 2 matrix per particle that makes
-                    the second moment the identity, exact for every quadratic field (rows sliding past
-                    each other weaken the trace-corrected d2u/dy2 by up to 0.55 %, quintic; see sph.equations.tensor_correction;
-                    ~35 % more a step); auto = tensor where rows slide (a 2D scene with walls and a shear
-                    strain v0 t_end / D > 0.01), trace elsewhere (taylor_green: tensor measured worse
-                    at 25 across, 0.54 % against 0.42 % L2) [-]'
+                  description: 'form of the Laplacian correction: trace = one factor per particle, tensor
+                    = a 2 x 2 matrix (2D); auto = tensor where rows slide [-]'
                   type: string
                   enum:
                   - auto
                   - trace
                   - tensor
-                description: 'values to sweep: form of the Laplacian correction: trace = one scale per
-                  particle (the trace of the second moment); tensor = 2D only, a 2 x 2 matrix per particle
-                  that makes the second moment the identity, exact for every quadratic field (rows sliding
-                  past each other weaken the trace-corrected d2u/dy2 by up to 0.55 %, quintic; see sph.equations.tensor_correction;
-                  ~35 % more a step); auto = tensor where rows slide (a 2D scene with walls and a shear
-                  strain v0 t_end / D > 0.01), trace elsewhere (taylor_green: tensor measured worse at
-                  25 across, 0.54 % against 0.42 % L2) [-]'
+                description: 'values to sweep: form of the Laplacian correction: trace = one factor per
+                  particle, tensor = a 2 x 2 matrix (2D); auto = tensor where rows slide [-]'
               background_pressure:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'constant background pressure of the pressure gradient / (rho0 U^2), U
-                    = reference speed: keeps the pair forces repulsive where rows of particles slide past
-                    each other, at the price of a zeroth-order error (null = the kernel''s value where
-                    rows slide: a scene with walls and a shear strain v0 t_end / D > 0.01, see sph.kernels;
-                    0 elsewhere) [-]'
+                  description: pressure added in the pressure gradient, / (rho0 U^2); null = the kernel's
+                    value where rows slide (sph.solver), else 0 [-]
                   type:
                   - number
                   - 'null'
                   minimum: 0.0
                   maximum: 1000.0
-                description: 'values to sweep: constant background pressure of the pressure gradient /
-                  (rho0 U^2), U = reference speed: keeps the pair forces repulsive where rows of particles
-                  slide past each other, at the price of a zeroth-order error (null = the kernel''s value
-                  where rows slide: a scene with walls and a shear strain v0 t_end / D > 0.01, see sph.kernels;
-                  0 elsewhere) [-]'
+                description: 'values to sweep: pressure added in the pressure gradient, / (rho0 U^2);
+                  null = the kernel''s value where rows slide (sph.solver), else 0 [-]'
               smoothing_correction:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'fourth-order viscous term L_h - c L_h^2 (c from the kernel''s moments,
-                    the one-step-old L_h u; fluid pairs only, see sph.equations.accelerations): auto =
-                    on where the scene asks for it (taylor_green: the kernel Laplacian is 0.64 % weak
-                    for its mode at 50 across), off elsewhere [-]'
+                  description: fourth-order viscous term L_h - c L_h^2; auto = where the scene asks for
+                    it (taylor_green) [-]
                   type: string
                   enum:
                   - auto
                   - none
                   - 'on'
-                description: 'values to sweep: fourth-order viscous term L_h - c L_h^2 (c from the kernel''s
-                  moments, the one-step-old L_h u; fluid pairs only, see sph.equations.accelerations):
-                  auto = on where the scene asks for it (taylor_green: the kernel Laplacian is 0.64 %
-                  weak for its mode at 50 across), off elsewhere [-]'
+                description: 'values to sweep: fourth-order viscous term L_h - c L_h^2; auto = where the
+                  scene asks for it (taylor_green) [-]'
               wall_velocity:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'wall-particle velocity for the viscous term: wall-normal quadratic extrapolation
-                    with the curvature the momentum balance gives at a no-slip wall (see sph.equations),
-                    per-pair linear extrapolation (Morris 1997) or Shepard mirror (Adami 2012) [-]'
+                  description: 'wall-particle velocity in the viscous term: wall-normal quadratic, linear
+                    (Morris 1997) or mirror (Adami 2012) extrapolation [-]'
                   type: string
                   enum:
                   - quadratic
                   - morris
                   - adami
-                description: 'values to sweep: wall-particle velocity for the viscous term: wall-normal
-                  quadratic extrapolation with the curvature the momentum balance gives at a no-slip wall
-                  (see sph.equations), per-pair linear extrapolation (Morris 1997) or Shepard mirror (Adami
-                  2012) [-]'
+                description: 'values to sweep: wall-particle velocity in the viscous term: wall-normal
+                  quadratic, linear (Morris 1997) or mirror (Adami 2012) extrapolation [-]'
               wall_layers:
                 type: array
                 minItems: 1
@@ -359,22 +315,20 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'poiseuille: no-slip walls at y = +-D/2; false = periodic in y too (exact
-                    solution u = F t) [-]'
+                  description: 'poiseuille: no-slip walls at y = +-D/2; false = periodic in y too [-]'
                   type: boolean
                 description: 'values to sweep: poiseuille: no-slip walls at y = +-D/2; false = periodic
-                  in y too (exact solution u = F t) [-]'
+                  in y too [-]'
               artificial_viscosity:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: Monaghan artificial viscosity alpha (thesis eq. 1.45; 0 = off) [-]
+                  description: Monaghan artificial viscosity alpha (0 = off) [-]
                   type: number
                   minimum: 0.0
                   maximum: 10.0
-                description: 'values to sweep: Monaghan artificial viscosity alpha (thesis eq. 1.45; 0
-                  = off) [-]'
+                description: 'values to sweep: Monaghan artificial viscosity alpha (0 = off) [-]'
               t_end:
                 type: array
                 minItems: 1
@@ -400,142 +354,115 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: time step / stable estimate min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu
-                    / max(1, wall layers / 3)) (null = the kernel's default, and twice it on the sound-speed
-                    term in 2D, see sph.kernels) [-]
+                  description: time step / the stable estimate of sph.integrator (null = the kernel's
+                    default, sph.kernels) [-]
                   type:
                   - number
                   - 'null'
                   exclusiveMinimum: 0.0
                   maximum: 100.0
-                description: 'values to sweep: time step / stable estimate min(0.25 h/(c0+v), 0.25 sqrt(h/F),
-                  0.125 h^2/nu / max(1, wall layers / 3)) (null = the kernel''s default, and twice it
-                  on the sound-speed term in 2D, see sph.kernels) [-]'
+                description: 'values to sweep: time step / the stable estimate of sph.integrator (null
+                  = the kernel''s default, sph.kernels) [-]'
               particle_mass:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'fluid particle masses: consistent = scaled until the initial summation
-                    density is rho0 at every particle (no start-up pressure on rings, near curved walls
-                    or in disorder); lattice = rho0 x the particle''s volume on the ideal lattice [-]'
+                  description: consistent = masses scaled so the initial summation density is rho0 everywhere;
+                    lattice = rho0 x the ideal lattice volume [-]
                   type: string
                   enum:
                   - consistent
                   - lattice
-                description: 'values to sweep: fluid particle masses: consistent = scaled until the initial
-                  summation density is rho0 at every particle (no start-up pressure on rings, near curved
-                  walls or in disorder); lattice = rho0 x the particle''s volume on the ideal lattice
-                  [-]'
+                description: 'values to sweep: consistent = masses scaled so the initial summation density
+                  is rho0 everywhere; lattice = rho0 x the ideal lattice volume [-]'
               shifting:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'particle shifting during the run (delta-plus shifting, Sun et al. 2017,
-                    with the Taylor correction of Lind et al. 2012; see sph.regularisation): auto = on
-                    for a disordered layout (random, jitter > 0) or scene taylor_green, off on a lattice
-                    in the channels [-]'
+                  description: delta-plus particle shifting during the run; auto = on for a disordered
+                    layout or taylor_green [-]
                   type: string
                   enum:
                   - auto
                   - none
                   - 'on'
-                description: 'values to sweep: particle shifting during the run (delta-plus shifting,
-                  Sun et al. 2017, with the Taylor correction of Lind et al. 2012; see sph.regularisation):
-                  auto = on for a disordered layout (random, jitter > 0) or scene taylor_green, off on
-                  a lattice in the channels [-]'
+                description: 'values to sweep: delta-plus particle shifting during the run; auto = on
+                  for a disordered layout or taylor_green [-]'
               shifting_coefficient:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'A of the shifting diffusivity D = A h U dt (U = reference speed; Sun et
-                    al. 2017''s CFL Ma (2h)^2 is A = 4; 16 measured best for Taylor-Green at Re 100: 1.4
-                    % L2 against 8 % at 4 by t v0/L = 0.2) [-]'
+                  description: A of the shifting diffusivity D = A h U dt [-]
                   type: number
                   exclusiveMinimum: 0.0
                   maximum: 1000.0
-                description: 'values to sweep: A of the shifting diffusivity D = A h U dt (U = reference
-                  speed; Sun et al. 2017''s CFL Ma (2h)^2 is A = 4; 16 measured best for Taylor-Green
-                  at Re 100: 1.4 % L2 against 8 % at 4 by t v0/L = 0.2) [-]'
+                description: 'values to sweep: A of the shifting diffusivity D = A h U dt [-]'
               shifting_interval:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: shift every this many steps, by the diffusivity of as many steps (D = A
-                    h U k dt), to save shifting passes [-]
+                  description: shift every this many steps, with that many steps' diffusivity [-]
                   type: integer
                   minimum: 1
                   maximum: 100
-                description: 'values to sweep: shift every this many steps, by the diffusivity of as many
-                  steps (D = A h U k dt), to save shifting passes [-]'
+                description: 'values to sweep: shift every this many steps, with that many steps'' diffusivity
+                  [-]'
               density_diffusion:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: delta of the density diffusion term (Molteni & Colagrossi 2009) with continuity
-                    density (null = 0.1 with continuity density, 0 with summation, where it has no meaning)
-                    [-]
+                  description: delta of the delta-SPH density diffusion (null = 0.1 with continuity density,
+                    0 with summation) [-]
                   type:
                   - number
                   - 'null'
                   minimum: 0.0
                   maximum: 1.0
-                description: 'values to sweep: delta of the density diffusion term (Molteni & Colagrossi
-                  2009) with continuity density (null = 0.1 with continuity density, 0 with summation,
-                  where it has no meaning) [-]'
+                description: 'values to sweep: delta of the delta-SPH density diffusion (null = 0.1 with
+                  continuity density, 0 with summation) [-]'
               density_diffusion_form:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'density difference of the density diffusion: molteni = rho_a - rho_b (Molteni
-                    & Colagrossi 2009; it also diffuses a physical pressure field), antuono = minus the
-                    mean density gradient along r_ab (Antuono et al. 2010; zero for a linear density field;
-                    measured in taylor_green Re 100 t v0/L = 2: better at 25 across, worse at 50, README);
-                    auto = antuono where the scene asks for it (none does yet), molteni elsewhere [-]'
+                  description: 'density difference of the density diffusion: molteni = rho_a - rho_b,
+                    antuono = less the mean gradient; auto = the scene''s choice [-]'
                   type: string
                   enum:
                   - auto
                   - molteni
                   - antuono
                 description: 'values to sweep: density difference of the density diffusion: molteni =
-                  rho_a - rho_b (Molteni & Colagrossi 2009; it also diffuses a physical pressure field),
-                  antuono = minus the mean density gradient along r_ab (Antuono et al. 2010; zero for
-                  a linear density field; measured in taylor_green Re 100 t v0/L = 2: better at 25 across,
-                  worse at 50, README); auto = antuono where the scene asks for it (none does yet), molteni
-                  elsewhere [-]'
+                  rho_a - rho_b, antuono = less the mean gradient; auto = the scene''s choice [-]'
               relaxation:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'settle the fluid particles before t = 0 by shifting along the concentration
-                    gradient, walls fixed (then the consistent masses): auto = on for a random layout
-                    or jitter > 0 [-]'
+                  description: settle the fluid particles before t = 0, walls fixed; auto = on for a random
+                    layout or jitter > 0 [-]
                   type: string
                   enum:
                   - auto
                   - none
                   - 'on'
-                description: 'values to sweep: settle the fluid particles before t = 0 by shifting along
-                  the concentration gradient, walls fixed (then the consistent masses): auto = on for
-                  a random layout or jitter > 0 [-]'
+                description: 'values to sweep: settle the fluid particles before t = 0, walls fixed; auto
+                  = on for a random layout or jitter > 0 [-]'
               relaxation_iterations:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: most relaxation iterations (each costs about one density pass; stops earlier
-                    once the kernel sum is within 1 % of the lattice's) [-]
+                  description: most relaxation iterations [-]
                   type: integer
                   minimum: 1
                   maximum: 100000
-                description: 'values to sweep: most relaxation iterations (each costs about one density
-                  pass; stops earlier once the kernel sum is within 1 % of the lattice''s) [-]'
+                description: 'values to sweep: most relaxation iterations [-]'
               layout:
                 type: array
                 minItems: 1
@@ -556,13 +483,12 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: random displacement of each initial fluid particle, as a fraction of the
-                    spacing (uniform in a square) [-]
+                  description: random displacement of each initial fluid particle / spacing [-]
                   type: number
                   minimum: 0.0
                   maximum: 0.5
-                description: 'values to sweep: random displacement of each initial fluid particle, as
-                  a fraction of the spacing (uniform in a square) [-]'
+                description: 'values to sweep: random displacement of each initial fluid particle / spacing
+                  [-]'
               seed:
                 type: array
                 minItems: 1
@@ -578,15 +504,15 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: bins of the velocity profile across y (or along r in the pipe; null = particles
-                    across, half of them in the pipe) [-]
+                  description: bins of the velocity profile across y or along r (null = from particles
+                    across) [-]
                   type:
                   - integer
                   - 'null'
                   minimum: 2
                   maximum: 10000
-                description: 'values to sweep: bins of the velocity profile across y (or along r in the
-                  pipe; null = particles across, half of them in the pipe) [-]'
+                description: 'values to sweep: bins of the velocity profile across y or along r (null
+                  = from particles across) [-]'
               density_tolerance:
                 type: array
                 minItems: 1
@@ -602,13 +528,12 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: diverged when a particle speed exceeds this x the reference speed (see
-                    sound_speed_factor) [-]
+                  description: diverged when a particle speed exceeds this x the reference speed [-]
                   type: number
                   minimum: 1.0
                   maximum: 1000000000.0
                 description: 'values to sweep: diverged when a particle speed exceeds this x the reference
-                  speed (see sound_speed_factor) [-]'
+                  speed [-]'
               neighbour_skin:
                 type: array
                 minItems: 1
@@ -627,47 +552,44 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: refuse the case before any work if its memory estimate exceeds this (null
-                    = the memory available on this machine; see sph.budget) [MB]
+                  description: refuse the case if its memory estimate exceeds this (null = the memory
+                    available here) [MB]
                   type:
                   - number
                   - 'null'
                   exclusiveMinimum: 0.0
                   maximum: 1000000000000.0
-                description: 'values to sweep: refuse the case before any work if its memory estimate
-                  exceeds this (null = the memory available on this machine; see sph.budget) [MB]'
+                description: 'values to sweep: refuse the case if its memory estimate exceeds this (null
+                  = the memory available here) [MB]'
               max_steps:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: refuse the case before any work if it needs more time steps [-]
+                  description: refuse the case if it needs more time steps [-]
                   type: integer
                   minimum: 1
                   maximum: 1000000000.0
-                description: 'values to sweep: refuse the case before any work if it needs more time steps
-                  [-]'
+                description: 'values to sweep: refuse the case if it needs more time steps [-]'
               max_cpu_hours:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: refuse a case whose estimated single-thread time (pair interactions x steps
-                    at 1e8 per second) exceeds this [h]
+                  description: refuse the case if its estimated single-thread time exceeds this [h]
                   type: number
                   exclusiveMinimum: 0.0
                   maximum: 1000000000.0
-                description: 'values to sweep: refuse a case whose estimated single-thread time (pair
-                  interactions x steps at 1e8 per second) exceeds this [h]'
+                description: 'values to sweep: refuse the case if its estimated single-thread time exceeds
+                  this [h]'
             additionalProperties: false
             minProperties: 1
           fixed:
             type: object
             properties:
               scene:
-                description: 'flow (sph/scenes/): poiseuille = start-up planar channel (the thesis''s
-                  model), pipe = start-up flow in a 3D circular pipe, couette = start-up plane Couette
-                  flow, taylor_green = decaying 2D vortex in a periodic box [-]'
+                description: 'the flow (sph/scenes/): planar channel, 3D circular pipe, plane Couette
+                  flow or decaying 2D vortex in a periodic box [-]'
                 type: string
                 enum:
                 - poiseuille
@@ -684,36 +606,33 @@ properties:
                 - quintic
                 - wendland
               particles:
-                description: 'fluid particles in the segment, as the thesis counts them (isotropic spacing:
-                  particles across ~ sqrt(particles / length_ratio), in the pipe (4 particles / (pi length_ratio))^(1/3));
-                  null when particles_across is given [-]'
+                description: fluid particles in the segment, as the thesis counts them (sets the spacing;
+                  null when particles_across is given) [-]
                 type:
                 - integer
                 - 'null'
                 minimum: 4
                 maximum: 10000000
               particles_across:
-                description: fluid particles across D (channel width, pipe diameter, Couette gap, Taylor-Green
-                  box side); overrides particles [-]
+                description: fluid particles across D; overrides particles [-]
                 type:
                 - integer
                 - 'null'
                 minimum: 2
                 maximum: 10000
               diameter:
-                description: 'D: channel width (walls at y = +-D/2), pipe diameter, Couette gap or Taylor-Green
-                  box side [m]'
+                description: 'D: channel width, pipe diameter, Couette gap or Taylor-Green box side [m]'
                 type: number
                 exclusiveMinimum: 0.0
                 maximum: 100.0
               length_ratio:
-                description: periodic segment length / diameter (the thesis's Lr); 0 = the shortest segment
-                  the kernel support allows [-]
+                description: periodic segment length / D (the thesis's Lr); 0 = the shortest the kernel
+                  support allows [-]
                 type: number
                 minimum: 0.0
                 maximum: 1000.0
               h_over_dx:
-                description: smoothing length / particle spacing (null = the kernel's default, see sph.kernels)
+                description: smoothing length / particle spacing (null = the kernel's default, sph.kernels)
                   [-]
                 type:
                 - number
@@ -721,8 +640,7 @@ properties:
                 minimum: 0.5
                 maximum: 4.0
               smoothing_length:
-                description: smoothing length h; overrides h_over_dx (the thesis fixed h = 1.73e-4 m)
-                  [m]
+                description: smoothing length h; overrides h_over_dx [m]
                 type:
                 - number
                 - 'null'
@@ -739,9 +657,8 @@ properties:
                 exclusiveMinimum: 0.0
                 maximum: 100000.0
               v0:
-                description: 'steady centre-line velocity (poiseuille: F = 2 nu v0 / d^2, thesis eq. 1.48;
-                  pipe: F = 4 nu v0 / R^2), wall speed (couette) or vortex amplitude (taylor_green) [m
-                  s-1]'
+                description: steady centre-line velocity (poiseuille, pipe), wall speed (couette) or vortex
+                  amplitude (taylor_green) [m s-1]
                 type: number
                 exclusiveMinimum: 0.0
                 maximum: 1000.0
@@ -753,10 +670,8 @@ properties:
                 minimum: -1000000.0
                 maximum: 1000000.0
               forcing:
-                description: 'what the derived body force matches: v0 = the steady centre-line velocity
-                  v0 in this scene (channel F = 2 nu v0 / d^2, pipe 4 nu v0 / R^2); thesis = the planar
-                  channel''s F = 2 nu v0 / d^2 in every scene (the thesis''s driving: a round pipe then
-                  reaches v0 / 2) [-]'
+                description: 'the derived body force: v0 = the one that reaches v0 in this scene; thesis
+                  = the planar channel''s F = 2 nu v0 / d^2 in every scene [-]'
                 type: string
                 enum:
                 - v0
@@ -773,68 +688,53 @@ properties:
                 minimum: 1.0
                 maximum: 20.0
               sound_speed_factor:
-                description: artificial sound speed c0 / reference speed (v0, or the steady centre-line
-                  velocity of an overridden body force) [-]
+                description: artificial sound speed c0 / reference speed [-]
                 type: number
                 exclusiveMinimum: 0.0
                 maximum: 1000000.0
               density_method:
                 description: density from kernel summation or the continuity equation; auto = continuity
-                  for scene taylor_green (it starts from the vortex's pressure and, with density diffusion
-                  and shifting, stays accurate at Re 100; README), summation otherwise [-]
+                  for taylor_green, summation otherwise [-]
                 type: string
                 enum:
                 - auto
                 - summation
                 - continuity
               eta2:
-                description: Morris viscosity regularisation eta^2 / h^2 (Morris 1997 used 0.01; see README
-                  for its measured effect) [-]
+                description: Morris viscosity regularisation eta^2 / h^2 [-]
                 type: number
                 exclusiveMinimum: 0.0
                 maximum: 1.0
               laplacian_correction:
-                description: scale the viscous term so the kernel's discrete second moment is exact (see
-                  README 'Accuracy') [-]
+                description: scale the viscous term so the kernel's discrete second moment is exact [-]
                 type: boolean
               laplacian_correction_form:
-                description: 'form of the Laplacian correction: trace = one scale per particle (the trace
-                  of the second moment); tensor = 2D only, a 2 x 2 matrix per particle that makes the
-                  second moment the identity, exact for every quadratic field (rows sliding past each
-                  other weaken the trace-corrected d2u/dy2 by up to 0.55 %, quintic; see sph.equations.tensor_correction;
-                  ~35 % more a step); auto = tensor where rows slide (a 2D scene with walls and a shear
-                  strain v0 t_end / D > 0.01), trace elsewhere (taylor_green: tensor measured worse at
-                  25 across, 0.54 % against 0.42 % L2) [-]'
+                description: 'form of the Laplacian correction: trace = one factor per particle, tensor
+                  = a 2 x 2 matrix (2D); auto = tensor where rows slide [-]'
                 type: string
                 enum:
                 - auto
                 - trace
                 - tensor
               background_pressure:
-                description: 'constant background pressure of the pressure gradient / (rho0 U^2), U =
-                  reference speed: keeps the pair forces repulsive where rows of particles slide past
-                  each other, at the price of a zeroth-order error (null = the kernel''s value where rows
-                  slide: a scene with walls and a shear strain v0 t_end / D > 0.01, see sph.kernels; 0
-                  elsewhere) [-]'
+                description: pressure added in the pressure gradient, / (rho0 U^2); null = the kernel's
+                  value where rows slide (sph.solver), else 0 [-]
                 type:
                 - number
                 - 'null'
                 minimum: 0.0
                 maximum: 1000.0
               smoothing_correction:
-                description: 'fourth-order viscous term L_h - c L_h^2 (c from the kernel''s moments, the
-                  one-step-old L_h u; fluid pairs only, see sph.equations.accelerations): auto = on where
-                  the scene asks for it (taylor_green: the kernel Laplacian is 0.64 % weak for its mode
-                  at 50 across), off elsewhere [-]'
+                description: fourth-order viscous term L_h - c L_h^2; auto = where the scene asks for
+                  it (taylor_green) [-]
                 type: string
                 enum:
                 - auto
                 - none
                 - 'on'
               wall_velocity:
-                description: 'wall-particle velocity for the viscous term: wall-normal quadratic extrapolation
-                  with the curvature the momentum balance gives at a no-slip wall (see sph.equations),
-                  per-pair linear extrapolation (Morris 1997) or Shepard mirror (Adami 2012) [-]'
+                description: 'wall-particle velocity in the viscous term: wall-normal quadratic, linear
+                  (Morris 1997) or mirror (Adami 2012) extrapolation [-]'
                 type: string
                 enum:
                 - quadratic
@@ -848,11 +748,10 @@ properties:
                 minimum: 1
                 maximum: 50
               walls:
-                description: 'poiseuille: no-slip walls at y = +-D/2; false = periodic in y too (exact
-                  solution u = F t) [-]'
+                description: 'poiseuille: no-slip walls at y = +-D/2; false = periodic in y too [-]'
                 type: boolean
               artificial_viscosity:
-                description: Monaghan artificial viscosity alpha (thesis eq. 1.45; 0 = off) [-]
+                description: Monaghan artificial viscosity alpha (0 = off) [-]
                 type: number
                 minimum: 0.0
                 maximum: 10.0
@@ -867,77 +766,64 @@ properties:
                 exclusiveMinimum: 0.0
                 maximum: 10000.0
               dt_factor:
-                description: time step / stable estimate min(0.25 h/(c0+v), 0.25 sqrt(h/F), 0.125 h^2/nu
-                  / max(1, wall layers / 3)) (null = the kernel's default, and twice it on the sound-speed
-                  term in 2D, see sph.kernels) [-]
+                description: time step / the stable estimate of sph.integrator (null = the kernel's default,
+                  sph.kernels) [-]
                 type:
                 - number
                 - 'null'
                 exclusiveMinimum: 0.0
                 maximum: 100.0
               particle_mass:
-                description: 'fluid particle masses: consistent = scaled until the initial summation density
-                  is rho0 at every particle (no start-up pressure on rings, near curved walls or in disorder);
-                  lattice = rho0 x the particle''s volume on the ideal lattice [-]'
+                description: consistent = masses scaled so the initial summation density is rho0 everywhere;
+                  lattice = rho0 x the ideal lattice volume [-]
                 type: string
                 enum:
                 - consistent
                 - lattice
               shifting:
-                description: 'particle shifting during the run (delta-plus shifting, Sun et al. 2017,
-                  with the Taylor correction of Lind et al. 2012; see sph.regularisation): auto = on for
-                  a disordered layout (random, jitter > 0) or scene taylor_green, off on a lattice in
-                  the channels [-]'
+                description: delta-plus particle shifting during the run; auto = on for a disordered layout
+                  or taylor_green [-]
                 type: string
                 enum:
                 - auto
                 - none
                 - 'on'
               shifting_coefficient:
-                description: 'A of the shifting diffusivity D = A h U dt (U = reference speed; Sun et
-                  al. 2017''s CFL Ma (2h)^2 is A = 4; 16 measured best for Taylor-Green at Re 100: 1.4
-                  % L2 against 8 % at 4 by t v0/L = 0.2) [-]'
+                description: A of the shifting diffusivity D = A h U dt [-]
                 type: number
                 exclusiveMinimum: 0.0
                 maximum: 1000.0
               shifting_interval:
-                description: shift every this many steps, by the diffusivity of as many steps (D = A h
-                  U k dt), to save shifting passes [-]
+                description: shift every this many steps, with that many steps' diffusivity [-]
                 type: integer
                 minimum: 1
                 maximum: 100
               density_diffusion:
-                description: delta of the density diffusion term (Molteni & Colagrossi 2009) with continuity
-                  density (null = 0.1 with continuity density, 0 with summation, where it has no meaning)
-                  [-]
+                description: delta of the delta-SPH density diffusion (null = 0.1 with continuity density,
+                  0 with summation) [-]
                 type:
                 - number
                 - 'null'
                 minimum: 0.0
                 maximum: 1.0
               density_diffusion_form:
-                description: 'density difference of the density diffusion: molteni = rho_a - rho_b (Molteni
-                  & Colagrossi 2009; it also diffuses a physical pressure field), antuono = minus the
-                  mean density gradient along r_ab (Antuono et al. 2010; zero for a linear density field;
-                  measured in taylor_green Re 100 t v0/L = 2: better at 25 across, worse at 50, README);
-                  auto = antuono where the scene asks for it (none does yet), molteni elsewhere [-]'
+                description: 'density difference of the density diffusion: molteni = rho_a - rho_b, antuono
+                  = less the mean gradient; auto = the scene''s choice [-]'
                 type: string
                 enum:
                 - auto
                 - molteni
                 - antuono
               relaxation:
-                description: 'settle the fluid particles before t = 0 by shifting along the concentration
-                  gradient, walls fixed (then the consistent masses): auto = on for a random layout or
-                  jitter > 0 [-]'
+                description: settle the fluid particles before t = 0, walls fixed; auto = on for a random
+                  layout or jitter > 0 [-]
                 type: string
                 enum:
                 - auto
                 - none
                 - 'on'
               relaxation_iterations:
-                description: most relaxation iterations (each costs about one density pass; stops earlier
-                  once the kernel sum is within 1 % of the lattice's) [-]
+                description: most relaxation iterations [-]
                 type: integer
                 minimum: 1
                 maximum: 100000
@@ -951,8 +837,7 @@ properties:
                 - box_nonsymmetric
                 - random
               jitter:
-                description: random displacement of each initial fluid particle, as a fraction of the
-                  spacing (uniform in a square) [-]
+                description: random displacement of each initial fluid particle / spacing [-]
                 type: number
                 minimum: 0.0
                 maximum: 0.5
@@ -962,8 +847,8 @@ properties:
                 minimum: 0
                 maximum: 4294967295
               profile_bins:
-                description: bins of the velocity profile across y (or along r in the pipe; null = particles
-                  across, half of them in the pipe) [-]
+                description: bins of the velocity profile across y or along r (null = from particles across)
+                  [-]
                 type:
                 - integer
                 - 'null'
@@ -975,8 +860,7 @@ properties:
                 exclusiveMinimum: 0.0
                 maximum: 10.0
               speed_bound:
-                description: diverged when a particle speed exceeds this x the reference speed (see sound_speed_factor)
-                  [-]
+                description: diverged when a particle speed exceeds this x the reference speed [-]
                 type: number
                 minimum: 1.0
                 maximum: 1000000000.0
@@ -988,21 +872,20 @@ properties:
                 minimum: 0.0
                 maximum: 5.0
               max_memory_mb:
-                description: refuse the case before any work if its memory estimate exceeds this (null
-                  = the memory available on this machine; see sph.budget) [MB]
+                description: refuse the case if its memory estimate exceeds this (null = the memory available
+                  here) [MB]
                 type:
                 - number
                 - 'null'
                 exclusiveMinimum: 0.0
                 maximum: 1000000000000.0
               max_steps:
-                description: refuse the case before any work if it needs more time steps [-]
+                description: refuse the case if it needs more time steps [-]
                 type: integer
                 minimum: 1
                 maximum: 1000000000.0
               max_cpu_hours:
-                description: refuse a case whose estimated single-thread time (pair interactions x steps
-                  at 1e8 per second) exceeds this [h]
+                description: refuse the case if its estimated single-thread time exceeds this [h]
                 type: number
                 exclusiveMinimum: 0.0
                 maximum: 1000000000.0
