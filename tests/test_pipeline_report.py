@@ -67,5 +67,5 @@ def test_table_html_escapes_and_formats():
     html = report.table_html(table, links={"a<b": "x.html"})
     assert "a&lt;b" in html and "<a href='x.html'>" in html
     assert "<td class='text status-diverged'>diverged</td>" in html
-    assert "<td class=''>12.3 %</td>" in html and "<td class=''>3</td>" in html
+    assert "<td class=''>12.3&nbsp;%</td>" in html and "<td class=''>3</td>" in html
     assert html.startswith("<div class='table-scroll'") and html.endswith("</table></div>")

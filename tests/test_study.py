@@ -90,7 +90,7 @@ def test_table_cells_show_errors_in_percent_and_other_numbers_short():
                    "wall_seconds": "5.14", "steps": "1500", "divergence_reason": ""}
     boxed = formatting.table_html(table)
     assert boxed.startswith("<div class='table-scroll' style='overflow-x: auto;")
-    assert boxed.endswith("</table></div>") and "0.0017 %" in boxed
+    assert boxed.endswith("</table></div>") and "0.0017&nbsp;%" in boxed
 
 
 def _bad(mutate):

@@ -137,6 +137,8 @@ def table_html(table: pd.DataFrame, index: bool = False, digits: int = 3,
             if column == "status":
                 css += f" status-{html.escape(str(value))}"
             text = _breakable(text) if column == link_column else html.escape(text)
+            if numeric:  # "0.503 %" stays on one line in a narrow column
+                text = text.replace(" %", "&nbsp;%")
             if column == link_column and str(value) in links:
                 text = f"<a href='{html.escape(links[str(value)])}'>{text}</a>"
             cells.append(f"<td class='{css.strip()}'>{text}</td>")
