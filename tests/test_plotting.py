@@ -102,9 +102,19 @@ def test_error_vs_particles_draws_a_case_without_error_at_the_bottom():
     (ax,) = plotting.error_vs_particles(cases).axes
     (cross,) = ax.collections
     assert list(cross.get_offsets()[:, 0]) == [1600]
-    assert cross.get_transform() != ax.transData  # y in axes units, x in data
+    assert cross.get_offset_transform() != ax.transData  # y in axes units, x in data
     low, high = ax.get_ylim()
     assert low < 100 * 5e-6 and high > 100 * 2e-5 and low > 0
+
+
+def test_error_figures_of_a_study_whose_only_case_failed_stay_drawable():
+    import pandas as pd
+
+    failed = pd.DataFrame({"kernel": ["quintic"], "diameter": [1e-3], "fluid_particles": [0],
+                           "status": ["failed"], "error_thesis_final": [float("nan")]})
+    fig = plotting.error_vs_particles(failed)
+    fig.canvas.draw()  # a log axis without positive data would raise here
+    assert fig.axes[0].get_yscale() == "linear"
 
 
 def test_error_time_overlay_one_line_per_case(runs, tmp_path):

@@ -181,10 +181,23 @@ def error_vs_time(ds: xr.Dataset, metrics: Sequence[str] | None = None) -> plt.F
 
 def _log_errors(ax) -> None:
     """Errors span decades (0.002 % beside 14 %): a log axis, with a grid to read them
-    off. Zero and NaN values are left out of the line, not drawn at the axis' edge."""
+    off. Zero and NaN values are left out of the line, not drawn at the axis' edge. An
+    axes without a positive error (a study whose only case failed) stays linear."""
+    if not _has_positive(ax, "y"):
+        return
     ax.set_yscale("log", nonpositive="mask")
     ax.grid(True, which="major", alpha=0.3)
     ax.grid(True, which="minor", axis="y", alpha=0.1)
+
+
+def _has_positive(ax, axis: str) -> bool:
+    """Whether a line or a data-placed marker of ``ax`` has a finite positive ``axis`` value."""
+    column = 0 if axis == "x" else 1
+    values = [np.asarray(line.get_xydata(), float)[:, column] for line in ax.lines
+              if line.get_transform() == ax.transData and len(line.get_xdata())]
+    values += [np.asarray(c.get_offsets(), float)[:, column] for c in ax.collections
+               if c.get_offset_transform() == ax.transData and len(c.get_offsets())]
+    return any(((v > 0) & np.isfinite(v)).any() for v in values)
 
 
 def _facets(table: pd.DataFrame, by: str):
@@ -220,7 +233,8 @@ def error_vs_particles(cases: pd.DataFrame, metric: str = "error_thesis_final",
             if len(without):  # x in data, y in axes units: at the bottom whatever the range
                 ax.scatter(without[x], np.full(len(without), 0.03), clip_on=False,
                            transform=ax.get_xaxis_transform(), **style)
-        ax.set_xscale("log")
+        if _has_positive(ax, "x"):
+            ax.set_xscale("log")
         _log_errors(ax)
         ax.set_xlabel(x.replace("_", " "))
         ax.set_title(f"{facet} = {value:g}" if isinstance(value, float) else str(value or ""),
@@ -275,10 +289,10 @@ def thesis_vs_ours(comparison: pd.DataFrame) -> plt.Figure:
         ax.bar(positions + offset, np.nan_to_num(shown, nan=0.0), width, label=label,
                color=colour)
         drawn.append(shown)
-    ax.set_yscale("log")
     finite = np.concatenate(drawn)
     finite = finite[np.isfinite(finite)]
     if finite.size:  # bars start at the axis' bottom: half a decade below the smallest
+        ax.set_yscale("log")
         ax.set_ylim(finite.min() / 3, finite.max() * 3)
     ax.grid(True, which="major", axis="y", alpha=0.3)
     at_bottom = ax.get_xaxis_transform()  # x in data, y in axes units
