@@ -16,6 +16,18 @@ where a term is off. Inside a ``prange`` loop, write only to arrays unpacked fro
 bundle beforehand, one name per line (``acc = rates.acc``): in a parallel loop numba
 0.68 drops writes made through the tuple itself (``rates.acc[a, 0] = ...``) and to
 arrays unpacked four or more at once (``a, b, c, d = t.a, t.b, t.c, t.d``).
+
+Design, in short (the reasons in the docstrings of ``accelerations``,
+``extrapolate_walls`` and ``quadratic_difference``): the viscous term is Morris,
+Fox & Zhu's laminar form with mu = rho nu and no analytic term is ever added to the
+particles; the Laplacian correction removes the resolution-independent viscosity
+error of a kernel sum at fixed h/dx (trace form, or the 2D tensor form in walled
+flows, whose lattice rows slide past each other); the quadratic wall model is exact for the steady
+channel, pipe and Couette profiles, where Morris's linear and Adami's mirror walls
+are not; the wall pressure takes its head term from the body force's wall-normal
+part only; a background pressure keeps the pair forces repulsive where rows slide.
+Their effect on the error is measured by the studies ``tradeoff*`` and
+``extremes_c``, ``extremes_re`` of ``config/extended.yaml``.
 """
 from __future__ import annotations
 
