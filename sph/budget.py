@@ -89,6 +89,11 @@ def check_steps(params: dict[str, Any], p: dict[str, Any], dt_max: float,
     parameters), else the first given of the spacing's and the step's parameters."""
     t_end, limit = p["t_end"], p["max_steps"]
     steps = step_count(p, dt_max)
+    outputs = math.floor(t_end / p["output_interval"] * (1 + 1e-12))
+    if outputs > limit:
+        raise ParameterError("output_interval", p["output_interval"],
+                             f"output_interval >= {t_end / limit:.3g} s: at most max_steps = "
+                             f"{limit:.3g} outputs (this asks for {outputs:.3g})")
     if steps <= limit:
         return steps
     driver = _step_driver(params, steps, steps_of)

@@ -1,5 +1,6 @@
 """sph.budget: infeasible cases are refused before anything is allocated, by the CLI
 (exit 2, no file) and by the pipeline's config check, naming what drives the size."""
+import math
 import subprocess
 import sys
 
@@ -65,7 +66,10 @@ def test_memory_refusal_names_the_size_parameters_and_what_fits():
 def test_plan_estimates_memory_and_steps_and_the_defaults_fit():
     info = sph.plan({})
     assert 250e6 < info["memory_bytes"] < 400e6  # measured peak: 289 MB
-    assert info["steps"] == 4260  # quintic default dt_factor 1.5 (6360 at 1)
+    # the step is the viscous limit at quintic's default dt_factor 1.5, whatever the
+    # output interval; the run takes the steps that reach t_end = 0.6 s
+    assert info["dt"] == pytest.approx(1.5 * 0.125 * info["h"] ** 2 / 1e-6, rel=1e-12)
+    assert info["steps"] == math.ceil(0.6 / info["dt"]) == 4205
     assert budget.check_memory(info, max_memory_mb=1000) is info
     bigger = sph.plan({"particles": 40000})
     assert bigger["memory_bytes"] > info["memory_bytes"]
