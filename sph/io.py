@@ -49,7 +49,8 @@ VARIABLES = {
 }
 DERIVED_UNITS = {"dx": "m", "h": "m", "support_radius": "m", "segment_length": "m", "dt": "s",
                  "c0": "m s-1", "divergence_time": "s", "reference_speed": "m s-1",
-                 "wall_seconds": "s"}
+                 "wall_seconds": "s", "shift_diffusivity": "m2 s-1",
+                 "background_pressure_applied": "Pa"}
 
 
 def attribute(value):

@@ -113,7 +113,7 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
     _P("length_ratio", 3.0, "-", float, "periodic segment length / D (the thesis's Lr); 0 = "
        "the shortest the kernel support allows", 0.0, 1000.0),
     _P("h_over_dx", None, "-", float, "smoothing length / particle spacing (null = the "
-       "kernel's default, sph.kernels)", 0.5, 4.0, nullable=True),
+       "kernel's default on a lattice, or its wider one for disordered particles; sph.kernels)", 0.5, 4.0, nullable=True),
     _P("smoothing_length", None, "m", float, "smoothing length h; overrides h_over_dx",
        0.0, 100.0, exclusive_minimum=True, nullable=True),
     _P("viscosity", 1e-6, "m2 s-1", float, "kinematic viscosity nu", 0.0, 1.0,
@@ -132,20 +132,21 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        0.0, 1e6,
        exclusive_minimum=True),
     _P("density_method", "auto", "-", str, "density from kernel summation or the continuity "
-       "equation; auto = continuity for taylor_green, summation otherwise",
+       "equation; auto = continuity for disordered particles or an initial pressure field, "
+       "summation otherwise (sph.scheme)",
        choices=("auto", "summation", "continuity")),
     _P("eta2", 1e-4, "-", float, "Morris viscosity regularisation eta^2 / h^2", 0.0, 1.0,
        exclusive_minimum=True),
     _P("laplacian_correction", True, "-", bool, "scale the viscous term so the kernel's "
        "discrete second moment is exact"),
     _P("laplacian_correction_form", "auto", "-", str, "form of the Laplacian correction: trace "
-       "= one factor per particle, tensor = a 2 x 2 matrix (2D); auto = tensor where rows "
-       "slide", choices=("auto", "trace", "tensor")),
+       "= one factor per particle, tensor = a 2 x 2 matrix (2D); auto = tensor in a walled "
+       "2D flow (sph.scheme)", choices=("auto", "trace", "tensor")),
     _P("background_pressure", None, "-", float, "pressure added in the pressure gradient, / "
-       "(rho0 U^2); null = the kernel's value where rows slide (sph.solver), else 0",
+       "(rho0 U^2); null = the kernel's value in a walled flow, else 0 (sph.scheme)",
        0.0, 1000.0, nullable=True),
     _P("smoothing_correction", "auto", "-", str, "fourth-order viscous term L_h - c L_h^2; "
-       "auto = where the scene asks for it (taylor_green)",
+       "auto = in a flow without walls (sph.scheme)",
        choices=("auto", "none", "on")),
     _P("wall_velocity", "quadratic", "-", str, "wall-particle velocity in the viscous term: "
        "wall-normal quadratic, linear (Morris 1997) or mirror (Adami 2012) extrapolation",
@@ -165,16 +166,17 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        "summation density is rho0 everywhere; lattice = rho0 x the ideal lattice volume",
        choices=("consistent", "lattice")),
     _P("shifting", "auto", "-", str, "delta-plus particle shifting during the run; auto = on "
-       "for a disordered layout or taylor_green",
+       "for disordered particles: a random layout, a jitter or a flow not parallel to walls "
+       "(sph.scheme)",
        choices=("auto", "none", "on")),
-    _P("shifting_coefficient", 16.0, "-", float, "A of the shifting diffusivity D = A h U dt",
-       0.0, 1000.0,
-       exclusive_minimum=True),
+    _P("shifting_coefficient", None, "-", float, "A of the shift diffusivity K = A h U "
+       "(null = 4 in a walled flow, 16 without walls; sph.scheme)", 0.0, 1000.0,
+       exclusive_minimum=True, nullable=True),
     _P("density_diffusion", None, "-", float, "delta of the delta-SPH density diffusion (null "
        "= 0.1 with continuity density, 0 with summation)", 0.0, 1.0, nullable=True),
     _P("density_diffusion_form", "auto", "-", str, "density difference of the density "
-       "diffusion: molteni = rho_a - rho_b, antuono = less the mean gradient; auto = the "
-       "scene's choice", choices=("auto", "molteni", "antuono")),
+       "diffusion: molteni = rho_a - rho_b, antuono = less the mean gradient; auto = "
+       "molteni", choices=("auto", "molteni", "antuono")),
     _P("relaxation", "auto", "-", str, "settle the fluid particles before t = 0, walls fixed; "
        "auto = on for a random layout or jitter > 0", choices=("auto", "none", "on")),
     _P("relaxation_iterations", 500, "-", int, "most relaxation iterations",

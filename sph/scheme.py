@@ -13,9 +13,12 @@ of the same case run to t2.
   disordered particles (sph.kernels): a zeroth-order-consistent pressure gradient needs
   more neighbours off a lattice;
 * shifting: on for disordered particles, with the diffusivity K = A h U within its
-  explicit stability limit; relaxation before t = 0: for a disordered start;
-* density: the continuity equation where the scene starts from a pressure field (the
-  kernel sum of the positions cannot hold it), with delta-SPH diffusion; summation else;
+  explicit stability limit; A = 4 (Sun et al. 2017) in a walled flow, 16 in a flow
+  without walls; relaxation before t = 0: for a disordered start;
+* density: the continuity equation, with delta-SPH diffusion, for disordered particles
+  (their kernel sum carries the disorder as pressure noise, rho c0^2 dC, which nothing
+  damps at a high cell Reynolds number c0 h / nu) and where the scene starts from a
+  pressure field (the kernel sum of the positions cannot hold it); summation else;
 * walls: rows slide along them in every walled flow, so a walled flow gets the tensor
   form of the Laplacian correction (2D) and the kernel's background pressure;
 * the viscous smoothing correction (fluid pairs only): in flows without walls.
@@ -27,6 +30,15 @@ from .params import ParameterError
 
 #: largest shift per step, K dt / h^2, that the shift's explicit step keeps stable
 SHIFT_STABILITY = 1.2
+#: A of the shift diffusivity K = A h U (U the reference speed) in a walled flow: Sun et
+#: al. 2017's CFL Ma (2h)^2. The channel at Re 100 from a random layout (20 across, 0.5 s,
+#: continuity density) gives 0.065 % at 4, 0.13 % at 8 and diverges at 16; at low Re
+#: 0.019 % at 4 and 0.030 % at 16
+SHIFT_COEFFICIENT_WALLED = 4.0
+#: A without walls: the Taylor-Green vortex at Re 100 (50 across, t v0/L = 2) gives
+#: 0.80 % at 8 and 0.15 % at 16; at 16 a step removes the finest disorder (K dt ~ h^2 at
+#: the default sound-speed step)
+SHIFT_COEFFICIENT = 16.0
 
 
 def disordered(p: dict) -> bool:
@@ -55,7 +67,8 @@ def resolve(p: dict, g: dict, kernel: kernels.Kernel, dt: float) -> dict:
 
     density_method = p["density_method"]
     if density_method == "auto":
-        density_method = "continuity" if g.get("initial_pressure") else "summation"
+        density_method = ("continuity" if disorder or g.get("initial_pressure")
+                          else "summation")
     continuity = density_method == "continuity"
     delta = p["density_diffusion"]
     if delta is None:
@@ -63,8 +76,11 @@ def resolve(p: dict, g: dict, kernel: kernels.Kernel, dt: float) -> dict:
     antuono = p["density_diffusion_form"] == "antuono"
     shifting = chosen("shifting", disorder)
     diffusivity = 0.0
+    coefficient = p["shifting_coefficient"]
+    if coefficient is None:
+        coefficient = SHIFT_COEFFICIENT_WALLED if walled else SHIFT_COEFFICIENT
     if shifting:
-        diffusivity = min(p["shifting_coefficient"] * g["h"] * g["reference_speed"],
+        diffusivity = min(coefficient * g["h"] * g["reference_speed"],
                           SHIFT_STABILITY * g["h"] ** 2 / dt)
     factor = p["background_pressure"]
     if factor is None:
@@ -79,6 +95,7 @@ def resolve(p: dict, g: dict, kernel: kernels.Kernel, dt: float) -> dict:
                 density_diffusion_delta=delta if continuity else 0.0,
                 density_diffusion_antuono=continuity and delta > 0 and antuono,
                 shifting_on=shifting, shift_diffusivity=diffusivity,
+                shifting_coefficient=coefficient,
                 relaxation_on=chosen("relaxation", start_disordered),
                 smoothing_correction_on=chosen("smoothing_correction", not walled),
                 background_pressure_pa=factor * p["density"] * g["reference_speed"] ** 2,

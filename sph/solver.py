@@ -208,6 +208,9 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
     start(system, scene_density=scene.initial_pressure is not None,
           consistent_mass=p["particle_mass"] == "consistent")
     interactions = system.interactions()
+    if scene.started is not None:
+        n = system.n_fluid
+        scene.started(system.pos[:n], system.vel[:n], system.mass[:n])
 
     # The step is the stable one, whatever the output interval: an output is taken at the
     # first step that reaches its time and records that step's exact time (the exact
@@ -255,6 +258,8 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         **relaxed, shifting_applied="delta-plus (Sun et al. 2017) with Taylor correction"
         if info["shifting_on"] else "none",
         density_diffusion_applied=info["density_diffusion_delta"],
+        shift_diffusivity=info["shift_diffusivity"],
+        particles_disordered=info["particles_disordered"],
         background_pressure_applied=info["background_pressure_pa"],
         laplacian_correction_applied=("tensor" if info["tensor_correction_on"] else "trace")
         if p["laplacian_correction"] else "none",
@@ -271,6 +276,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
                     neighbour_skin=info["neighbour_skin"],
                     h_over_dx=sizes["h"] / sizes["dx"], smoothing_length=sizes["h"],
                     background_pressure=info["background_pressure_factor"],
+                    shifting_coefficient=info["shifting_coefficient"],
                     body_force=scene.body_force[0], dt_factor=info["dt_factor"],
                     wall_layers=sizes["wall_layers"],
                     profile_bins=len(scene.profile.edges) - 1 if scene.profile else None)

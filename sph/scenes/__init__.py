@@ -61,6 +61,7 @@ class Scene:
     initial_fields: Callable | None = None
     no_exact_reason: str = ""
     extra_measures: Callable | None = None  # (pos, vel, mass, t) -> {name: float}
+    started: Callable | None = None  # (pos, vel, mass) of the fluid as the run starts, t = 0
     extra_variables: dict = field(default_factory=dict)  # name -> (units, long_name)
 
     def __post_init__(self):

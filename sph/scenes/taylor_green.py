@@ -62,12 +62,17 @@ def build(p: dict) -> Scene:
         return np.column_stack(exact_solution.velocity(pos[:, 0], pos[:, 1], t, side, nu, v0))
 
     start = exact(fluid, 0.0)
-    energy0 = float(np.sum(mass * np.sum(start**2, axis=1)))
+    # the kinetic energy the run starts from: after a relaxation and with the consistent
+    # masses, not that of the layout as built (sph.solver.run calls started)
+    energy0 = [float(np.sum(mass * np.sum(start**2, axis=1)))]
+
+    def started(pos, vel, mass_):
+        energy0[0] = float(np.sum(mass_ * np.sum(vel**2, axis=1)))
 
     def decay(pos, vel, mass_, t):
         expected = exact(pos, t)
         speed, speed_exact = np.linalg.norm(vel, axis=1), np.linalg.norm(expected, axis=1)
-        ratio = float(np.sum(mass_ * np.sum(vel**2, axis=1))) / energy0
+        ratio = float(np.sum(mass_ * np.sum(vel**2, axis=1))) / energy0[0]
         return {"error_l1_speed": float(np.mean(np.abs(speed - speed_exact)) / np.mean(speed_exact)),
                 "error_decay": abs(ratio / exact_solution.kinetic_energy_ratio(t, side, nu) - 1.0),
                 "kinetic_energy_ratio": ratio}
@@ -83,7 +88,7 @@ def build(p: dict) -> Scene:
             pos[:, 0], pos[:, 1], 0.0, side, nu, v0, p["density"])),
         initial_pressure=exact_solution.pressure(fluid[:, 0], fluid[:, 1], 0.0, side, nu, v0,
                                                  p["density"]),
-        extra_measures=decay,
+        extra_measures=decay, started=started,
         extra_variables={
             "error_l1_speed": ("1", "mean | |v| - |v_exact| | / mean |v_exact|"),
             "error_decay": ("1", "relative error of the kinetic energy decay"),
