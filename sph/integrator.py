@@ -134,6 +134,12 @@ class System:
         self.shift_du = np.zeros_like(self.shift_velocity)
         self.shift_drho = np.zeros(len(self.shift_velocity))
 
+    def restart_lagged(self):
+        """The lagged quantities start again from the next force pass (the state was set,
+        not stepped: the initial state, or a test's)."""
+        for quantity in self.lagged.values():
+            quantity.restart()
+
     @property
     def n_total(self) -> int:
         return len(self.rho)
@@ -293,6 +299,11 @@ class Extrapolated:
     def __init__(self, target: np.ndarray):
         self.target = target
         self.latest = target.copy()
+        self.previous = None
+
+    def restart(self):
+        """Forget the history: the next value is handed on as it is (the state was set,
+        not advanced)."""
         self.previous = None
 
     def hand_on(self):

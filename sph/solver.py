@@ -190,6 +190,7 @@ def start(system: System, scene_density: bool = False, consistent_mass: bool = F
     if not summation:  # the continuity density's first rate, D_0, comes with these forces
         if scene_density:
             system.rho[:] = initial
+        system.restart_lagged()  # the corrections of this density, not the kernel sum's
         system.compute_forces()
 
 

@@ -10,7 +10,7 @@ from sph import params, scenes
 from sph.solver import build_system, plan, start
 
 CORE = ["equations.py", "integrator.py", "neighbours.py", "solver.py", "measure.py", "io.py",
-        "regularisation.py", "budget.py"]
+        "regularisation.py", "budget.py", "scheme.py", "kernels.py"]
 
 
 def test_every_scene_name_has_its_module():

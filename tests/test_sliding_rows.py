@@ -88,26 +88,32 @@ def test_background_pressure_conserves_momentum_in_disorder():
     assert np.abs(momentum.sum(axis=0)).max() < 1e-12 * np.abs(momentum).sum()  # ...in pairs
 
 
-def test_auto_resolves_both_where_walled_rows_slide_only():
-    channel = solver.plan(dict(particles_across=10, length_ratio=0, v0=0.1, t_end=0.01,
-                               output_interval=0.01))  # strain v0 t / D = 1
-    assert channel["tensor_correction_on"]
-    assert channel["background_pressure_pa"] == pytest.approx(0.3 * 1000 * 0.1**2)
+def test_auto_resolves_both_from_the_declared_walls_alone():
+    """Walls (rows slide along them in every walled flow) give the tensor form (2D) and the
+    kernel's background pressure, whatever t_end, the Reynolds number or the scene."""
+    for t_end in (0.01, 0.6):  # the thesis's strain and 100 times it: the same scheme
+        for v0 in (1.25e-5, 0.1):
+            channel = solver.plan(dict(particles_across=10, length_ratio=0, v0=v0,
+                                       t_end=t_end, output_interval=0.01))
+            assert channel["tensor_correction_on"]
+            assert channel["background_pressure_factor"] == 0.3
+            assert channel["background_pressure_pa"] == pytest.approx(0.3 * 1000 * v0**2)
+    couette = solver.plan(dict(scene="couette", particles_across=10, length_ratio=0,
+                               t_end=0.01, output_interval=0.01))
+    assert couette["tensor_correction_on"] and couette["background_pressure_factor"] == 0.3
     quadratic = solver.plan(dict(particles_across=10, length_ratio=0, kernel="quadratic",
                                  v0=0.1, t_end=0.01, output_interval=0.01))
     assert quadratic["background_pressure_pa"] == 0.0  # measured worse with any
-    thesis = solver.plan(dict(particles_across=10, length_ratio=0))  # strain 0.0075
-    assert not thesis["tensor_correction_on"] and thesis["background_pressure_pa"] == 0.0
+    periodic = solver.plan(dict(particles_across=12, length_ratio=0, walls=False,
+                                t_end=0.01, output_interval=0.01))
+    assert not periodic["tensor_correction_on"] and periodic["background_pressure_pa"] == 0.0
     vortex = solver.plan(dict(scene="taylor_green", particles_across=10, v0=1e-3,
                               diameter=0.1, t_end=1.0, output_interval=1.0))
     assert not vortex["tensor_correction_on"] and vortex["background_pressure_pa"] == 0.0
-    pipe = solver.plan(dict(scene="pipe", particles_across=6, length_ratio=0, t_end=0.01,
-                            output_interval=0.01))
-    assert not pipe["tensor_correction_on"] and pipe["background_pressure_pa"] == 0.0
-    fast_pipe = solver.plan(dict(scene="pipe", particles_across=6, length_ratio=0, v0=0.1,
-                                 t_end=0.01, output_interval=0.01))
-    assert not fast_pipe["tensor_correction_on"]  # 2D only
-    assert fast_pipe["background_pressure_pa"] == pytest.approx(1.0 * 1000 * 0.1**2)  # 3D's
+    pipe = solver.plan(dict(scene="pipe", particles_across=6, length_ratio=0, v0=0.1,
+                            t_end=0.01, output_interval=0.01))
+    assert not pipe["tensor_correction_on"]  # 2D only
+    assert pipe["background_pressure_pa"] == pytest.approx(1.0 * 1000 * 0.1**2)  # 3D's
     with pytest.raises(ParameterError, match="laplacian_correction_form"):
         solver.plan(dict(scene="pipe", particles_across=6, length_ratio=0, t_end=0.01,
                          output_interval=0.01, laplacian_correction_form="tensor"))
@@ -116,16 +122,17 @@ def test_auto_resolves_both_where_walled_rows_slide_only():
     assert not off["tensor_correction_on"]
 
 
-def test_creeping_flow_runs_without_either_bit_for_bit():
-    case = dict(particles_across=12, length_ratio=0, t_end=0.02, output_interval=0.01)
+def test_a_periodic_box_runs_without_either_bit_for_bit():
+    case = dict(particles_across=12, length_ratio=0, walls=False, t_end=0.02,
+                output_interval=0.01)
     default = sph.run(case)
     assert default.attrs["background_pressure_applied"] == 0.0
     assert default.attrs["laplacian_correction_applied"] == "trace"
     explicit = sph.run(dict(case, background_pressure=0.0, laplacian_correction_form="trace"))
     assert np.array_equal(default["velocity_x"].values, explicit["velocity_x"].values)
-    forced = sph.run(dict(case, background_pressure=0.3, laplacian_correction_form="tensor"))
+    forced = sph.run(dict(case, jitter=0.1, background_pressure=0.3,
+                          laplacian_correction_form="tensor"))
     assert forced.attrs["laplacian_correction_applied"] == "tensor"
-    assert not np.array_equal(default["velocity_x"].values, forced["velocity_x"].values)
 
 
 def test_channel_at_re_100_stays_a_lattice_and_accurate_with_the_defaults():

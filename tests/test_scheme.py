@@ -1,0 +1,138 @@
+"""The consistent scheme (sph.scheme, sph.integrator, sph.solver): the trajectory is a
+function of the physics and the resolution alone, and second order in time wherever the
+particles move."""
+import numpy as np
+import pytest
+
+import sph
+from sph import solver
+
+CHANNEL_RE100 = dict(particles_across=12, length_ratio=0, v0=0.1)
+COUETTE_RE100 = dict(scene="couette", particles_across=12, length_ratio=0, v0=0.1)
+VORTEX_RE100 = dict(scene="taylor_green", particles_across=16, v0=1e-3, diameter=0.1)
+SERIES = ("error_l2", "error_max", "mean_velocity_x", "max_density_deviation",
+          "simulated_time")
+
+
+def common_outputs(short, long):
+    """The output records of ``short`` and ``long`` at the times both have."""
+    times = np.intersect1d(short.time.values, long.time.values)
+    assert len(times) >= 2
+    return short.sel(time=times), long.sel(time=times)
+
+
+@pytest.mark.parametrize("case,t1,t2,interval", [
+    (CHANNEL_RE100, 0.006, 0.01, 0.002),
+    (COUETTE_RE100, 0.006, 0.01, 0.002),
+    (VORTEX_RE100, 30.0, 50.0, 10.0)], ids=["channel Re 100", "Couette Re 100", "vortex"])
+def test_a_run_to_t1_is_bit_for_bit_the_start_of_a_run_to_t2(case, t1, t2, interval):
+    short = sph.run(dict(case, t_end=t1, output_interval=interval))
+    long = sph.run(dict(case, t_end=t2, output_interval=interval))
+    a, b = common_outputs(short, long)
+    names = list(SERIES) + [n for n in ("velocity_profile", "error_decay") if n in a]
+    for name in names:
+        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+    assert short.attrs["dt"] == long.attrs["dt"]
+
+
+@pytest.mark.parametrize("case,t_end,coarse,fine", [
+    (CHANNEL_RE100, 0.01, 0.005, 0.001),
+    (COUETTE_RE100, 0.01, 0.005, 0.001),
+    (VORTEX_RE100, 40.0, 20.0, 4.0)], ids=["channel Re 100", "Couette Re 100", "vortex"])
+def test_writing_more_often_changes_what_is_written_not_the_trajectory(case, t_end, coarse,
+                                                                       fine):
+    sparse = sph.run(dict(case, t_end=t_end, output_interval=coarse))
+    dense = sph.run(dict(case, t_end=t_end, output_interval=fine))
+    assert dense.sizes["time"] == round(t_end / fine) > sparse.sizes["time"]
+    a, b = common_outputs(sparse, dense)
+    for name in SERIES:
+        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+    for name in ("position_x", "velocity_x", "density"):  # the last snapshot
+        np.testing.assert_array_equal(sparse[name].values[-1], dense[name].values[-1])
+
+
+def test_outputs_record_the_exact_time_of_their_step():
+    ds = sph.run(dict(CHANNEL_RE100, t_end=0.01, output_interval=0.002))
+    dt = ds.attrs["dt"]
+    simulated = ds.simulated_time.values
+    assert np.all(simulated >= ds.time.values * (1 - 1e-12))
+    assert np.all(simulated - ds.time.values < dt)
+    np.testing.assert_allclose(simulated / dt, np.round(simulated / dt), atol=1e-9)
+    assert ds.attrs["steps"] == round(simulated[-1] / dt)
+
+
+def velocity_change_ratio(case, steps):
+    """|u(f) - u(f/2)| / |u(f/2) - u(f/4)| at a common final time (steps of the largest
+    dt), f the kernel's default dt_factor applied to every limit of the step."""
+    plan = solver.plan(dict(case, t_end=1.0, output_interval=1.0))
+    factor = plan["dt_factor"]
+    dt = solver.plan(dict(case, t_end=1.0, output_interval=1.0, dt_factor=factor))["dt"]
+    t_end = steps * dt
+    fields = []
+    for k in range(3):
+        ds = sph.run(dict(case, dt_factor=factor / 2**k, t_end=t_end, output_interval=t_end))
+        assert ds.attrs["status"] == "completed"
+        assert ds.simulated_time.values[-1] == pytest.approx(t_end, rel=1e-9)
+        fields.append(np.stack([ds[f"velocity_{c}"].values[-1] for c in "xyz"
+                                if f"velocity_{c}" in ds]))
+    return (np.linalg.norm(fields[0] - fields[1]) / np.linalg.norm(fields[1] - fields[2]))
+
+
+@pytest.mark.parametrize("case,steps", [
+    (dict(particles_across=16, length_ratio=0, v0=1e-3), 150),  # Re 1: viscous step
+    (dict(particles_across=16, length_ratio=0, v0=0.1), 1500),  # Re 100: sound-speed step
+    (dict(COUETTE_RE100, particles_across=16), 1500),
+    # the vortex with its remedies (continuity density, delta-SPH, smoothing correction)
+    # but the shift, whose one explicit step per dt is first order (see the next test)
+    (dict(VORTEX_RE100, particles_across=25, shifting="none"), 50),
+    (dict(scene="pipe", particles_across=8, length_ratio=0, v0=0.01), 150),  # Re 10
+], ids=["channel Re 1", "channel Re 100", "Couette Re 100", "vortex Re 100", "pipe Re 10"])
+def test_time_integration_is_second_order_where_particles_move(case, steps):
+    """Second order: halving dt_factor shrinks the change of the velocity field ~4x (the
+    issue's bar is 3.4; a first-order step gives 2)."""
+    assert velocity_change_ratio(case, steps) > 3.4
+
+
+def test_the_vortex_shift_is_first_order_in_dt_but_far_below_the_spatial_error():
+    """The default vortex's shift (one forward-Euler step of K dt per step, strong enough to
+    remove the finest disorder in one step: sph.integrator.System.shift_particles) makes its
+    trajectory first order in dt (ratio 1.66 measured, 25 across, t v0/L = 0.09); the
+    change per halving stays below a fifth of the error itself."""
+    case = dict(VORTEX_RE100, particles_across=25)
+    ratio = velocity_change_ratio(case, 50)
+    assert 1.4 < ratio < 2.5
+    plan = solver.plan(dict(case, t_end=1.0, output_interval=1.0))
+    t_end = 50 * solver.plan(dict(case, t_end=1.0, output_interval=1.0,
+                                  dt_factor=plan["dt_factor"]))["dt"]
+    runs = [sph.run(dict(case, dt_factor=plan["dt_factor"] / k, t_end=t_end,
+                         output_interval=t_end)) for k in (1, 2)]
+    change = np.linalg.norm(runs[0].velocity_x.values[-1] - runs[1].velocity_x.values[-1])
+    assert change < 0.2 * np.linalg.norm(runs[1].velocity_x.values[-1]) * float(
+        runs[1].error_l2.values[-1])
+
+
+def test_vortex_decay_is_measured_from_the_energy_the_run_starts_with():
+    """After a relaxation (a jittered start) and with consistent masses, the kinetic
+    energy ratio is exactly 1 at t = 0: the decay error starts from zero."""
+    params = dict(VORTEX_RE100, jitter=0.2, t_end=10.0, output_interval=10.0)
+    info = solver.plan(params)
+    assert info["relaxation_on"]
+    system, scene = solver.build_system(info)
+    solver.relax(system, scene, info["params"], info)
+    solver.start(system, scene_density=True, consistent_mass=True)
+    n = system.n_fluid
+    scene.started(system.pos[:n], system.vel[:n], system.mass[:n])
+    at_start = scene.extra_measures(system.pos[:n], system.vel[:n], system.mass[:n], 0.0)
+    assert at_start["kinetic_energy_ratio"] == pytest.approx(1.0, rel=1e-14)
+    assert at_start["error_decay"] < 1e-12
+
+
+def test_no_choice_of_the_scheme_depends_on_the_run_length():
+    keys = ("dt", "tensor_correction_on", "background_pressure_pa", "shifting_on",
+            "shift_diffusivity", "density_method", "h", "smoothing_correction_on")
+    for case in (dict(particles_across=10, length_ratio=0), CHANNEL_RE100, VORTEX_RE100,
+                 dict(particles_across=10, length_ratio=0, jitter=0.1)):
+        plans = [solver.plan(dict(case, t_end=t, output_interval=t / k))
+                 for t, k in ((0.6, 60), (0.8, 4), (100.0, 1))]
+        for key in keys:
+            assert len({repr(plan[key]) for plan in plans}) == 1, (case, key)
