@@ -4,7 +4,7 @@ import os
 from pathlib import Path
 
 # On shared cores numba's OpenMP layer spins idle threads; passive waiting keeps
-# 2 threads faster than 1 (measured, see README "Speed").
+# 2 threads faster than 1 (measured with `python -m sph bench --threads 2`).
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 

@@ -25,7 +25,8 @@ error of a kernel sum at fixed h/dx (trace form, or the 2D tensor form in walled
 flows, whose lattice rows slide past each other); the quadratic wall model is exact for the steady
 channel, pipe and Couette profiles, where Morris's linear and Adami's mirror walls
 are not; the wall pressure takes its head term from the body force's wall-normal
-part only; a background pressure keeps the pair forces repulsive where rows slide.
+part only; a background pressure keeps the pair forces repulsive where rows slide
+(walled flows).
 Their effect on the error is measured by the studies ``tradeoff*`` and
 ``extremes_c``, ``extremes_re`` of ``config/extended.yaml``.
 """

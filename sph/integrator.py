@@ -249,10 +249,12 @@ class System:
         """delta-plus shifting by dr = dt dv, dv = -K grad C (sph.regularisation), at the
         drifted positions and the predicted velocity, with the Taylor correction of the
         velocity and of a continuity density along dr. One explicit (forward Euler) shift
-        per step: at the default diffusivity it removes the finest disorder in one step,
-        which a second-order integration of dv could not do stably (its explicit
-        schemes are stable only below about half that shift); in the vortex the shifted
-        runs change at second order in dt while perturbations stay small (README)."""
+        per step, after the drift: at the default diffusivity of a flow without walls it
+        removes the finest disorder in one step, which no explicit second-order
+        integration of dv does stably (Heun or midpoint shifts were second order in dt
+        but unstable there, and 5x less accurate for the vortex at half that diffusivity).
+        So a shifted run is first order in dt, its change per halving of dt far below its
+        error (tests/test_scheme.py)."""
         n = self.n_fluid
         regularisation.shift_sums(self.particles(), self.pairs(), self.smoothing(), self.w_dx,
                                   self.shift_sums)

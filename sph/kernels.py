@@ -11,8 +11,9 @@ beside it: h/dx (in 2D every kernel reaches about 20 neighbours, the smallest
 support that keeps the count robust, since with the Laplacian correction the error
 comes from the wall extrapolation across the support; in 3D a wider support removes
 the quadrature bias the pipe's rings leave), dt_factor (the largest stable factor,
-with a margin) and the background pressure where rows slide (enough to keep them a
-lattice, not so much that its drag shows). How accurate and stable these defaults
+with a margin) and the background pressure of walled flows, whose rows slide (enough
+to keep them a lattice, not so much that its drag shows); the wider h/dx of disordered
+particles (DISORDERED_SUPPORT). How accurate and stable these defaults
 are now is measured by the studies ``tradeoff*`` (accuracy, order, cost per kernel)
 and ``extremes_dt``, ``extremes_h``, ``extremes_re`` of ``config/extended.yaml``
 (pages ``tradeoff/analysis.html`` and ``extremes/analysis.html``).
@@ -59,7 +60,7 @@ class Kernel:
     # Default h/dx in 2D: every kernel reaches 2.4 dx (about 20 neighbours). With the
     # Laplacian correction the error is set by the wall extrapolation across the support,
     # so the smallest support that keeps a robust neighbour count is the most accurate
-    # (README).
+    # (measured by the tradeoff studies).
     h_over_dx: float
     source: str
     # Default dt_factor, per dimension. The step (sph.integrator) reuses the previous force
@@ -69,7 +70,7 @@ class Kernel:
     # gaussian and quintic (default 1.5), 1.5 for quadratic (default 1), 1 for cubic and
     # Wendland (1.5 diverges; default 1). 3D (``dt_factor_3d``): the viscous lambda_max is
     # about 1.5x larger, so each keeps |lambda_max| dt <= 0.93 at the kernel's 3D h/dx in the
-    # pipe (eigenvalue of the assembled viscous operator, README).
+    # pipe (eigenvalue of the assembled viscous operator).
     dt_factor: float = 1.0
     dt_factor_3d: float = 1.0
     # Default h/dx in 3D. On the pipe's ring layout (x-planes dx apart, rings dx apart) part
@@ -80,7 +81,7 @@ class Kernel:
     # (the pipe stalls at 0.18 %), at 2.0 dx -0.01 %; Wendland at 1.3 dx +0.17 %, at 1.5 dx
     # -0.03 % (bulk means, 20 across). The gaussian stalls at 1.0 dx (steady pipe error 0.09,
     # 0.05, 0.06 % at 10, 20, 40 across) and converges at 1.1 dx (0.06, 0.009 %). Measured
-    # with the assembled viscous operator and confirmed by runs (README). None = 3 dx / support.
+    # with the assembled viscous operator and confirmed by runs. None = 3 dx / support.
     h_over_dx_3d: float | None = None
     # Default background pressure / (rho0 U^2) in scenes with walls (the ``background_pressure``
     # parameter). Without one, rows sliding past each other in the channel at Re 100 turn

@@ -6,12 +6,11 @@ particles, the body force only where it is not zero.
 
 Choices made here: particle masses are consistent by default (scaled at the start
 until the summation density is rho0 at every particle; exact already on a lattice, it
-removes the start-up pressure of the pipe's rings and of moderate disorder); where
-lattice rows slide past walls and each other (a scene with walls and a shear strain
-v0 t_end / D above SLIDING_STRAIN) the auto settings turn on the background pressure
-and, in 2D, the tensor Laplacian correction, and elsewhere the run is the one without
-them, bit for bit; a diverged run is a result, whose file keeps every output reached
-and says why and when it stopped.
+removes the start-up pressure of the pipe's rings and of moderate disorder); every
+automatic numerical choice comes from sph.scheme's rules (declared physics, layout and
+resolution, never t_end or the output interval); the step is the stable one and each
+output is taken at the first step that reaches it, at that step's exact time; a diverged
+run is a result, whose file keeps every output reached and says why and when it stopped.
 """
 from __future__ import annotations
 
