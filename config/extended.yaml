@@ -165,6 +165,26 @@ studies:
       jitter: [0.0, 0.05, 0.1, 0.2]
     fixed: *centre
     case_notebooks: false
+  extremes_re_random:
+    description: "Stability: Reynolds number v0 D / nu = 1, 12.5, 100 from the random layout (relaxed before t = 0): the scheme's rules for disordered particles at every Reynolds number"
+    analysis: stability
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      v0: [1.0e-3, 1.25e-2, 0.1]
+    fixed:
+      <<: *centre
+      layout: random
+    case_notebooks: false
+  extremes_re_jitter:
+    description: "Stability: Re 100 (v0 = 0.1) from a lattice jittered by 0.2 spacing"
+    analysis: stability
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      v0: [0.1]
+    fixed:
+      <<: *centre
+      jitter: 0.2
+    case_notebooks: false
   extremes_shifting:
     description: "Stability: particle shifting (none / on / auto) on the random layout (relaxed before t = 0)"
     analysis: stability

@@ -235,7 +235,7 @@ def stability_table(studies: Mapping[str, pd.DataFrame], axes: Mapping[str, str]
             value = case[axis]
             scene = case.get("scene", "")
             rows.append(dict(study=name, scene="" if pd.isna(scene) else str(scene),
-                             axis=axis, value=value,
+                             axis=axis + _start_label(case, axis), value=value,
                              value_text=axis_value_text(value), kernel=case["kernel"],
                              **{"class": classes[index]}, error=_numeric(pd.Series([case[error]]))[0],
                              status=case["status"],
@@ -249,6 +249,17 @@ def stability_table(studies: Mapping[str, pd.DataFrame], axes: Mapping[str, str]
         table["divergence_reason"] = ["" if pd.isna(v) else str(v)
                                       for v in table["divergence_reason"]]
     return table
+
+
+def _start_label(case, axis: str) -> str:
+    """", from random" or ", jitter 0.2" where a study sweeps another axis from a
+    disordered start, so that its map row is not merged with the lattice's."""
+    layout, jitter = case.get("layout", "lattice"), case.get("jitter", 0.0)
+    if axis not in ("layout", "jitter") and isinstance(layout, str) and layout != "lattice":
+        return f", from {layout}"
+    if axis not in ("layout", "jitter") and pd.notna(jitter) and float(jitter) > 0:
+        return f", jitter {float(jitter):g}"
+    return ""
 
 
 def _sort_values(values: Iterable) -> list:
