@@ -10,38 +10,13 @@ from pathlib import Path
 
 import pytest
 import xarray as xr
+from cli_helpers import ROOT, SLOW_WRITE, cli, env
 
-ROOT = Path(__file__).resolve().parents[1]
 TINY = ["--set", "particles_across=8", "--set", "length_ratio=0", "--set", "t_end=0.02",
         "--set", "output_interval=0.01"]
 # ~ 3e5 steps of an 8-across case: tens of seconds, so a signal always lands mid-run
 LONG = ["--set", "particles_across=8", "--set", "length_ratio=0", "--set", "t_end=100",
         "--set", "output_interval=1", "--progress-seconds", "0.2"]
-# Runs the CLI exactly as `python -m sph` does, with each netCDF variable's creation
-# slowed down and announced on stderr, so that a signal can be sent while the
-# temporary file is open and half written.
-SLOW_WRITE = """
-import sys, time
-import netCDF4
-original = netCDF4.Dataset.createVariable
-def slow(self, *args, **kwargs):
-    print("[test] writing a variable", file=sys.stderr, flush=True)
-    time.sleep(0.3)
-    return original(self, *args, **kwargs)
-netCDF4.Dataset.createVariable = slow
-from sph.cli import main
-sys.exit(main())
-"""
-
-
-def env():
-    return dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]))
-
-
-def cli(*args, **kwargs):
-    return subprocess.run([sys.executable, "-m", "sph", *args], capture_output=True, text=True,
-                          env=env(), timeout=300, **kwargs)
 
 
 def start(command):

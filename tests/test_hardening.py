@@ -14,35 +14,12 @@ import pytest
 import xarray as xr
 
 import sph
+from cli_helpers import ROOT, SLOW_WRITE, cli, env
 from sph import io, study
 from sph.cli import DuplicateKeyError, safe_load_unique
 from sph.params import ParameterError, ParameterWarning
 
-ROOT = Path(__file__).resolve().parents[1]
 TINY = ["particles_across=8", "length_ratio=0", "t_end=0.02", "output_interval=0.01"]
-SLOW_WRITE = """
-import sys, time
-import netCDF4
-original = netCDF4.Dataset.createVariable
-def slow(self, *args, **kwargs):
-    print("[test] writing a variable", file=sys.stderr, flush=True)
-    time.sleep(0.3)
-    return original(self, *args, **kwargs)
-netCDF4.Dataset.createVariable = slow
-from sph.cli import main
-sys.exit(main())
-"""
-
-
-def env():
-    return dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]))
-
-
-def cli(*args):
-    return subprocess.run([sys.executable, "-m", "sph", *args], capture_output=True, text=True,
-                          env=env(), timeout=300)
-
 
 def refused(params):
     with pytest.raises(ParameterError) as caught:
