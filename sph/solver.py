@@ -25,7 +25,7 @@ import numpy as np
 from . import budget, equations, io, kernels, measure, regularisation, scenes, scheme
 from .equations import density_from_pressure
 from .integrator import System, stable_time_step
-from .params import ParameterError, ParameterWarning, parameter_hash, validate
+from .params import ParameterWarning, parameter_hash, validate
 
 Progress = Callable[[float, float, int, int], None]  # (simulated t, t_end, step, steps)
 
@@ -41,7 +41,7 @@ def plan(params: dict) -> dict:
     # refuses before the counts below overflow, naming the parameter that drives them
     budget.check_steps(params or {}, p, dt_max, steps_of=_step_count)
     outputs = int(math.floor(p["t_end"] / p["output_interval"] * (1 + 1e-12)))
-    fluid, wall = g["fluid_particles"], g["wall_particles"]
+    fluid = g["fluid_particles"]
     reynolds = v_ref * p["diameter"] / p["viscosity"]
     info = dict(**scheme.resolve(p, g, kernel, dt_max), params=p,
                 **g, c0=c0, dt_factor=dt_factor, acoustic_dt_factor=acoustic_dt_factor,

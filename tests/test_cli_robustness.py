@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 import xarray as xr
-from cli_helpers import ROOT, SLOW_WRITE, cli, env
+from cli_helpers import SLOW_WRITE, cli, env
 
 TINY = ["--set", "particles_across=8", "--set", "length_ratio=0", "--set", "t_end=0.02",
         "--set", "output_interval=0.01"]
