@@ -48,6 +48,8 @@ class Parameter:
             text = "one of " + ", ".join(self.choices)
         elif self.kind is bool:
             text = "true or false"
+        elif self.kind is str:
+            text = "a string"
         else:
             kind = "an integer" if self.kind is int else "a number"
             lo = "" if self.minimum is None else (
@@ -67,7 +69,10 @@ class Parameter:
             return value
         if self.kind is str:
             if not isinstance(value, str) or (self.choices and value not in self.choices):
-                raise ParameterError(self.name, value, self.allowed())
+                allowed = self.allowed()
+                if not self.choices and isinstance(value, (int, float)):
+                    allowed += " (in quotes: YAML reads some text as a number, 1:30 as 90)"
+                raise ParameterError(self.name, value, allowed)
             return value
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             allowed = self.allowed()
@@ -126,6 +131,18 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
     _P("forcing", "v0", "-", str, "the derived body force: v0 = the one that reaches v0 in "
        "this scene; thesis = the planar channel's F = 2 nu v0 / d^2 in every scene",
        choices=("v0", "thesis")),
+    _P("womersley", None, "-", float, "Womersley number alpha = (D/2) sqrt(omega / nu) of a "
+       "pulsatile driving (pipe radius, channel half-width, Couette half-gap); the driving "
+       "(body force; couette: the moving wall's speed) is then S (pulse_mean + pulse_amplitude "
+       "cos(omega t) + pulse_harmonics), S the steady one of v0, body_force and forcing; null = "
+       "steady", 0.0, 1e4, exclusive_minimum=True, nullable=True),
+    _P("pulse_amplitude", 1.0, "-", float, "pulsatile driving: amplitude of cos(omega t) / S "
+       "(= F_o / F_s at pulse_mean 1); needs womersley", 0.0, 1e3),
+    _P("pulse_mean", 1.0, "-", float, "pulsatile driving: its steady part / S (0 = pure "
+       "oscillation, the flow reverses); needs womersley", -1e3, 1e3),
+    _P("pulse_harmonics", "", "-", str, "pulsatile driving: harmonics k = 2, 3, ... as "
+       "comma-separated amplitude/S:phase-in-degrees pairs, amplitude_k cos(k omega t + "
+       "phase_k), e.g. '0.5:30,0.2:-60' (empty = none; quote it in YAML); needs womersley"),
     _P("eos", "tait", "-", str, "equation of state", choices=("tait", "linear")),
     _P("gamma", 7.0, "-", float, "Tait exponent", 1.0, 20.0),
     _P("sound_speed_factor", 10.0, "-", float, "artificial sound speed c0 / reference speed",
@@ -244,7 +261,47 @@ def validate(params: dict[str, Any] | None) -> dict[str, Any]:
         checked["particles"] = None
     elif checked["particles"] is None:
         raise ParameterError("particles", None, "an integer >= 4 unless particles_across is given")
+    _check_pulse(checked)
     return checked
+
+
+PULSE_PARAMETERS = ("pulse_amplitude", "pulse_mean", "pulse_harmonics")
+HARMONICS_FORMAT = ("comma-separated amplitude:phase_degrees pairs of finite numbers for "
+                    "harmonics k = 2, 3, ..., amplitudes >= 0, e.g. '0.5:30,0.2:-60' (or '')")
+
+
+def pulse_harmonics(text: str) -> tuple[tuple[float, float], ...]:
+    """The harmonics k = 2, 3, ... of ``pulse_harmonics``: ((amplitude / S, phase in
+    degrees), ...); ParameterError if the text is not HARMONICS_FORMAT."""
+    harmonics = []
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        amplitude, colon, phase = item.partition(":")
+        try:
+            pair = (float(amplitude), float(phase))
+        except ValueError:
+            pair = None
+        if not colon or pair is None or not all(map(math.isfinite, pair)) or pair[0] < 0:
+            raise ParameterError("pulse_harmonics", text, HARMONICS_FORMAT)
+        harmonics.append(pair)
+    if text.strip() and not harmonics:
+        raise ParameterError("pulse_harmonics", text, HARMONICS_FORMAT)
+    return tuple(harmonics)
+
+
+def _check_pulse(p: dict[str, Any]) -> None:
+    """A pulsatile driving needs its frequency (womersley), well-formed harmonics and a part
+    that is not zero."""
+    harmonics = pulse_harmonics(p["pulse_harmonics"])
+    if p["womersley"] is None:
+        for name in PULSE_PARAMETERS:
+            if p[name] != PARAMETERS[name].default:
+                raise ParameterError(name, p[name], f"{json.dumps(PARAMETERS[name].default)} "
+                                     "(its default) or absent unless womersley is given (a "
+                                     "pulsatile driving needs its frequency)")
+        return
+    if p["pulse_mean"] == 0 and p["pulse_amplitude"] == 0 and not any(a for a, _ in harmonics):
+        raise ParameterError("pulse_amplitude", 0.0, "> 0 when pulse_mean is 0 and "
+                             "pulse_harmonics has no amplitude (the driving would be zero)")
 
 
 def parameter_hash(params: dict[str, Any]) -> str:

@@ -176,6 +176,61 @@ properties:
                   - thesis
                 description: 'values to sweep: the derived body force: v0 = the one that reaches v0 in
                   this scene; thesis = the planar channel''s F = 2 nu v0 / d^2 in every scene [-]'
+              womersley:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'Womersley number alpha = (D/2) sqrt(omega / nu) of a pulsatile driving
+                    (pipe radius, channel half-width, Couette half-gap); the driving (body force; couette:
+                    the moving wall''s speed) is then S (pulse_mean + pulse_amplitude cos(omega t) + pulse_harmonics),
+                    S the steady one of v0, body_force and forcing; null = steady [-]'
+                  type:
+                  - number
+                  - 'null'
+                  exclusiveMinimum: 0.0
+                  maximum: 10000.0
+                description: 'values to sweep: Womersley number alpha = (D/2) sqrt(omega / nu) of a pulsatile
+                  driving (pipe radius, channel half-width, Couette half-gap); the driving (body force;
+                  couette: the moving wall''s speed) is then S (pulse_mean + pulse_amplitude cos(omega
+                  t) + pulse_harmonics), S the steady one of v0, body_force and forcing; null = steady
+                  [-]'
+              pulse_amplitude:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'pulsatile driving: amplitude of cos(omega t) / S (= F_o / F_s at pulse_mean
+                    1); needs womersley [-]'
+                  type: number
+                  minimum: 0.0
+                  maximum: 1000.0
+                description: 'values to sweep: pulsatile driving: amplitude of cos(omega t) / S (= F_o
+                  / F_s at pulse_mean 1); needs womersley [-]'
+              pulse_mean:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'pulsatile driving: its steady part / S (0 = pure oscillation, the flow
+                    reverses); needs womersley [-]'
+                  type: number
+                  minimum: -1000.0
+                  maximum: 1000.0
+                description: 'values to sweep: pulsatile driving: its steady part / S (0 = pure oscillation,
+                  the flow reverses); needs womersley [-]'
+              pulse_harmonics:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'pulsatile driving: harmonics k = 2, 3, ... as comma-separated amplitude/S:phase-in-degrees
+                    pairs, amplitude_k cos(k omega t + phase_k), e.g. ''0.5:30,0.2:-60'' (empty = none;
+                    quote it in YAML); needs womersley [-]'
+                  type: string
+                description: 'values to sweep: pulsatile driving: harmonics k = 2, 3, ... as comma-separated
+                  amplitude/S:phase-in-degrees pairs, amplitude_k cos(k omega t + phase_k), e.g. ''0.5:30,0.2:-60''
+                  (empty = none; quote it in YAML); needs womersley [-]'
               eos:
                 type: array
                 minItems: 1
@@ -400,17 +455,6 @@ properties:
                   exclusiveMinimum: 0.0
                   maximum: 1000.0
                 description: 'values to sweep: A of the shifting diffusivity D = A h U dt [-]'
-              shifting_interval:
-                type: array
-                minItems: 1
-                uniqueItems: true
-                items:
-                  description: shift every this many steps, with that many steps' diffusivity [-]
-                  type: integer
-                  minimum: 1
-                  maximum: 100
-                description: 'values to sweep: shift every this many steps, with that many steps'' diffusivity
-                  [-]'
               density_diffusion:
                 type: array
                 minItems: 1
@@ -676,6 +720,33 @@ properties:
                 enum:
                 - v0
                 - thesis
+              womersley:
+                description: 'Womersley number alpha = (D/2) sqrt(omega / nu) of a pulsatile driving (pipe
+                  radius, channel half-width, Couette half-gap); the driving (body force; couette: the
+                  moving wall''s speed) is then S (pulse_mean + pulse_amplitude cos(omega t) + pulse_harmonics),
+                  S the steady one of v0, body_force and forcing; null = steady [-]'
+                type:
+                - number
+                - 'null'
+                exclusiveMinimum: 0.0
+                maximum: 10000.0
+              pulse_amplitude:
+                description: 'pulsatile driving: amplitude of cos(omega t) / S (= F_o / F_s at pulse_mean
+                  1); needs womersley [-]'
+                type: number
+                minimum: 0.0
+                maximum: 1000.0
+              pulse_mean:
+                description: 'pulsatile driving: its steady part / S (0 = pure oscillation, the flow reverses);
+                  needs womersley [-]'
+                type: number
+                minimum: -1000.0
+                maximum: 1000.0
+              pulse_harmonics:
+                description: 'pulsatile driving: harmonics k = 2, 3, ... as comma-separated amplitude/S:phase-in-degrees
+                  pairs, amplitude_k cos(k omega t + phase_k), e.g. ''0.5:30,0.2:-60'' (empty = none;
+                  quote it in YAML); needs womersley [-]'
+                type: string
               eos:
                 description: equation of state [-]
                 type: string
@@ -793,11 +864,6 @@ properties:
                 type: number
                 exclusiveMinimum: 0.0
                 maximum: 1000.0
-              shifting_interval:
-                description: shift every this many steps, with that many steps' diffusivity [-]
-                type: integer
-                minimum: 1
-                maximum: 100
               density_diffusion:
                 description: delta of the delta-SPH density diffusion (null = 0.1 with continuity density,
                   0 with summation) [-]
