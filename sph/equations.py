@@ -351,6 +351,14 @@ def wall_difference(ua, va, wa, rx, ry, rz, w, walls, force, inv_nu, periods):
 
 
 @njit(cache=True, inline="always")
+def surface_force(force, acceleration, w, periods):
+    """F - a_w for wall particle w whose surface accelerates at a_w: the momentum balance
+    nu lap u = a_w - F there (a 3-tuple; its third entry is unused in 2D, as force[-1] is)."""
+    return (force[0] - acceleration[w, 0], force[1] - acceleration[w, 1],
+            force[-1] - third(acceleration, w, periods))
+
+
+@njit(cache=True, inline="always")
 def directional_correction(tensor, a, xx, xy, yy):
     """r_hat . C_a r_hat of the tensor Laplacian correction (2D)."""
     return tensor[a, 0] * xx + 2.0 * tensor[a, 1] * xy + tensor[a, 2] * yy
@@ -368,7 +376,7 @@ def monaghan_viscosity(vr, r2, h, alpha, c0, rho_a, rho_b):
 
 @njit(parallel=True, cache=True, fastmath=PAIR_MATH)
 def accelerations(particles, pairs, walls, smoothing, model, correction, rates, drho=None,
-                  tensor=None, viscous_prev=None, grad_rho_prev=None):
+                  tensor=None, viscous_prev=None, grad_rho_prev=None, wall_acceleration=None):
     """Pressure gradient, laminar viscosity, artificial viscosity and body force, and
     (``drho`` not None) the continuity density's rate in the same pass. The optional
     arrays are the model switches: None = off, in a separate compilation (numba prunes
@@ -394,6 +402,10 @@ def accelerations(particles, pairs, walls, smoothing, model, correction, rates, 
     the symbol -k^2 (1 - c k^2 + O(h^4)), so L = L_h - c L_h^2 to fourth order; the viscous
     acceleration gets -c L_h(f) with f = nu L_h u of an earlier pass (``viscous_prev``), and
     this pass's nu L_h u goes to rates.viscous.
+    Accelerating walls (``wall_acceleration``, per wall particle, of a time-dependent
+    driving): at a wall surface moving with acceleration a_w the momentum balance is
+    nu lap u = a_w - F, so the quadratic wall model takes F - a_w where a wall at constant
+    velocity takes F (wall_difference).
     Continuity (``drho``): drho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab (Monaghan 1992),
     a wall neighbour moving with its wall surface (Adami et al. 2012), plus
     model.diffusion_scale (= 2 delta h c0) x sum_b V_b (rho_a - rho_b) r_ab . grad_a W_ab / r^2
@@ -497,6 +509,11 @@ def accelerations(particles, pairs, walls, smoothing, model, correction, rates, 
                 else:
                     vx, vy, vz = wall_difference(ua, va, wa, rx, ry, rz, b - n_fluid, walls,
                                                  force, inv_nu, periods)
+                    if wall_acceleration is not None:  # an accelerating wall: F - a_w
+                        vx, vy, vz = wall_difference(
+                            ua, va, wa, rx, ry, rz, b - n_fluid, walls,
+                            surface_force(force, wall_acceleration, b - n_fluid, periods),
+                            inv_nu, periods)
             inv_r = inverse_or_zero(r)
             if drho is not None:
                 dw = dwdr * inv_r

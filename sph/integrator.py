@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 from numba import njit
@@ -26,10 +27,19 @@ from . import equations, neighbours, regularisation
 REFERENCE_WALL_LAYERS = 3
 
 
-def stable_time_step(h, c0, v_max, force, nu, dt_factor, wall_layers=0, acoustic_factor=None):
-    """min(a 0.25 h/(c0 + v), f 0.25 sqrt(h/|F|), f 0.125 h^2/nu x w) (Morris 1997,
+#: steps per period of a time-dependent driving at dt_factor 1 (the period limit below)
+STEPS_PER_PERIOD = 64
+
+
+def stable_time_step(h, c0, v_max, force, nu, dt_factor, wall_layers=0, acoustic_factor=None,
+                     period=None):
+    """min(a 0.25 h/(c0 + v), f 0.25 sqrt(h/|F|), f 0.125 h^2/nu x w, f T / 64) (Morris 1997,
     eqs 10-12) with f = dt_factor, a = acoustic_factor (None = dt_factor), w = min(1, 3 /
-    wall_layers). The wall term of the viscous operator grows
+    wall_layers), T the period of a time-dependent driving (None: steady). The period
+    limit is one of accuracy: the trapezoidal rule integrates cos(omega t) with the
+    amplitude error (omega dt)^2 / 12, 8e-4 at 64 steps a period (2e-3 at the largest
+    default f, 1.5); the viscous limit alone, which does not depend on omega, leaves 8
+    steps a period at alpha = 20 with 20 particles across. The wall term of the viscous operator grows
     with the extrapolation factor 1 + d_b/d_a, up to 2 x wall_layers for a fluid particle
     dx/2 from the wall, so a wider support (more layers) stiffens it: measured at 20
     across, quintic is stable to dt_factor 2 at h = 0.8 dx (3 layers) but only to 1 at
@@ -39,6 +49,8 @@ def stable_time_step(h, c0, v_max, force, nu, dt_factor, wall_layers=0, acoustic
     limits = [acoustic * 0.25 * h / (c0 + v_max), dt_factor * 0.125 * h * h / nu / stiffening]
     if force != 0.0:
         limits.append(dt_factor * 0.25 * math.sqrt(h / abs(force)))
+    if period is not None:
+        limits.append(dt_factor * period / STEPS_PER_PERIOD)
     return min(limits)
 
 
@@ -84,6 +96,11 @@ class System:
     p_background: float = 0.0  # background pressure of the pressure gradient, Pa
     tensor_corrected: bool = False  # 2D: the tensor form of the Laplacian correction
     disordered: bool = False  # particles off any lattice: neighbour rows in cell order (neighbours.build)
+    # t -> (body force per axis, factor of the walls' surface velocity, its rate) of a
+    # time-dependent driving (sph.scenes.Scene.driving; None = steady: force and
+    # wall_velocity hold for all t), applied by drive() before each force pass
+    driving: Callable | None = None
+    time: float = 0.0  # simulated time of the state, s
     nlist: neighbours.NeighbourList | None = None
     rebuilds: int = 0
     steps_taken: int = 0
@@ -133,6 +150,21 @@ class System:
         self.shift_velocity = np.zeros((fluid if shifting else 1, dim))
         self.shift_du = np.zeros_like(self.shift_velocity)
         self.shift_drho = np.zeros(len(self.shift_velocity))
+        # a driven wall's surface velocity is wall_velocity at factor 1 times the driving's
+        # factor; its acceleration enters the quadratic wall model (None: walls do not accelerate)
+        self.wall_acceleration = None
+        if self.driving is not None:
+            self.wall_velocity_unit = self.wall_velocity.copy()
+            self.wall_acceleration = np.zeros_like(self.wall_velocity)
+            self.drive(self.time)
+
+    def drive(self, t: float):
+        """Set the driving of time t: the body force, the walls' surface velocity and its
+        acceleration (a time-dependent driving only; the arrays are updated in place)."""
+        force, factor, rate = self.driving(t)
+        self.force = tuple(float(x) for x in force)
+        np.multiply(self.wall_velocity_unit, factor, out=self.wall_velocity)
+        np.multiply(self.wall_velocity_unit, rate, out=self.wall_acceleration)
 
     @property
     def n_total(self) -> int:
@@ -198,7 +230,8 @@ class System:
             drho=None if self.summation else self.drho,
             tensor=self.tensor if self.tensor_corrected else None,
             viscous_prev=self.viscous if self.smoothing_c > 0.0 else None,
-            grad_rho_prev=self.grad_rho if self.antuono else None)
+            grad_rho_prev=self.grad_rho if self.antuono else None,
+            wall_acceleration=self.wall_acceleration)
         self.calls["accelerations"] += 1
         if not self.summation:
             self.calls["continuity_rate"] += 1  # fused into the acceleration pass
@@ -218,7 +251,10 @@ class System:
         Shifting (shift_particles) comes between the drift and the force pass, so that the
         forces see the shifted state. A continuity density follows the velocity's rule:
         the forces see rho_n + dt D_n, their pass gives D_{n+1}, then
-        rho_{n+1} = rho_n + dt (D_n + D_{n+1}) / 2 (one pair pass for both)."""
+        rho_{n+1} = rho_n + dt (D_n + D_{n+1}) / 2 (one pair pass for both).
+
+        A time-dependent driving is set for t_{n+1} before the force pass (drive), so the
+        step integrates it by the same trapezoidal rule, second order."""
         n = self.n_fluid
         moved = equations.kick_drift(self.pos, self.vel, self.vforce, self.acc, n, dt,
                                      self.periods, self.nlist.reference)
@@ -232,6 +268,9 @@ class System:
                 self.drho_previous = self.drho[:n].copy()
             rho_n = self.rho[:n].copy()
             self.rho[:n] += dt * self.drho_previous
+        self.time += dt
+        if self.driving is not None:
+            self.drive(self.time)
         self.compute_forces()
         if not self.summation:
             self.rho[:n] = rho_n + 0.5 * dt * (self.drho_previous + self.drho[:n])

@@ -24,7 +24,8 @@ if TYPE_CHECKING:  # imported where used: a refused case exits before paying for
 # name: (dims, units, long_name); "profile" is renamed to the scene's profile coordinate
 AXES = "xyz"
 VARIABLES = {
-    "error_l2": (("time",), "1", "relative L2 velocity error over fluid particles"),
+    "error_l2": (("time",), "1", "relative L2 velocity error over fluid particles (relative "
+                 "to the norm the attribute error_l2_normalisation names)"),
     "error_max": (("time",), "1", "maximum velocity error divided by the reference speed"),
     "error_thesis": (("time",), "1", "mean relative error of the binned profile (thesis metric)"),
     "velocity_profile": (("time", "profile"), "m s-1", "binned x velocity along the profile"),
@@ -111,7 +112,8 @@ def to_dataset(records, snapshots, scene, params, derived) -> xr.Dataset:
     ds.attrs["profile_coordinate"] = profile.name if profile is not None else ""
     ds.attrs["units_of_attributes"] = "; ".join(
         [f"{n}: {p.unit}" for n, p in PARAMETERS.items() if p.unit != "-"]
-        + [f"{n}: {u}" for n, u in DERIVED_UNITS.items()])
+        + [f"{n}: {u}" for n, u in DERIVED_UNITS.items()]
+        + [f"{n}: {u}" for n, u in scene.attribute_units.items()])
     ds.attrs.update(
         Conventions="CF-1.8", title=f"SPH {params['scene']} case, kernel {params['kernel']}",
         sph_version=__version__, source="sph (weakly compressible SPH)",

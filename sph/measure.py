@@ -9,7 +9,8 @@ import numpy as np
 def measure(system, scene, t: float) -> dict:
     """One output record.
 
-    error_l2: ||v - v_exact|| / ||v_exact|| over fluid particles (primary metric);
+    error_l2: ||v - v_exact|| / ||v_exact|| over fluid particles (primary metric), or over
+    the scene's ``error_norm`` where it has one (a flow that reverses: sph.scenes.pulsation);
     error_max: max |v - v_exact| / reference speed;
     max_mach_number: the largest fluid particle speed / c0 (weakly compressible: << 1);
     error_thesis: mean over profile bins of |u_bin - u_exact,bin| / |u_exact,bin| (the
@@ -28,7 +29,7 @@ def measure(system, scene, t: float) -> dict:
     else:
         exact = scene.exact_velocity(pos, t)
         deviation2 = np.sum((vel - exact) ** 2, axis=1)
-        norm = np.sqrt(np.sum(exact**2))
+        norm = np.sqrt(np.sum(exact**2)) if scene.error_norm is None else scene.error_norm(pos, t)
         record["error_l2"] = float(np.sqrt(deviation2.sum()) / norm) if norm > 0 else np.nan
         record["error_max"] = float(np.sqrt(deviation2.max()) / scene.reference_speed)
     record["error_thesis"] = np.nan
@@ -36,6 +37,8 @@ def measure(system, scene, t: float) -> dict:
         record.update(_profile(scene.profile, pos, vel, exact))
     if scene.extra_measures is not None:
         record.update(scene.extra_measures(pos, vel, mass, t))
+    if scene.rate_measures is not None:  # from the accelerations of the step's force pass
+        record.update(scene.rate_measures(pos, vel, mass, system.acc[:n], t))
     return record
 
 

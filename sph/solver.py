@@ -57,7 +57,7 @@ def plan(params: dict) -> dict:
 
 def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple[float, float, float, float]:
     """(stable time step, dt_factor, acoustic dt_factor, c0) of the case."""
-    force = max(abs(f) for f in g["body_force"])
+    force = max(abs(f) for f in g.get("peak_body_force", g["body_force"]))  # over a period
     c0 = p["sound_speed_factor"] * g["reference_speed"]
     if p["dt_factor"] is None:
         dt_factor = kernel.default_dt_factor(g["dim"])
@@ -65,7 +65,8 @@ def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple[float, float, 
     else:
         dt_factor = acoustic_dt_factor = p["dt_factor"]
     dt_max = stable_time_step(g["h"], c0, g["reference_speed"], force, p["viscosity"],
-                              dt_factor, g["wall_layers"], acoustic_dt_factor)
+                              dt_factor, g["wall_layers"], acoustic_dt_factor,
+                              g.get("driving_period"))
     return dt_max, dt_factor, acoustic_dt_factor, c0
 
 
@@ -139,7 +140,7 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         delta=info["density_diffusion_delta"],
         dx=scene.sizes["dx"], antuono=info["density_diffusion_antuono"],
         smoothing_c=kernels.smoothing_coefficient(kernel.code, h, kernel.support, dim)
-        if info["smoothing_correction_on"] else 0.0)
+        if info["smoothing_correction_on"] else 0.0, driving=scene.driving)
     return system, scene
 
 
@@ -263,7 +264,11 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         threads_used=numba.get_num_threads(), warnings=" | ".join(info["warnings"]),
         # not recorded as parameters: the scene does not use them (sph.scenes.geometry)
         unused_parameters=", ".join(info["unused_parameters"]),
-        wall_seconds=clock.perf_counter() - started, params_hash=parameter_hash(p))
+        wall_seconds=clock.perf_counter() - started, params_hash=parameter_hash(p),
+        error_l2_normalisation=scene.error_norm_source if scene.error_norm else
+        "the L2 norm of the exact velocity at the fluid particles at the output time")
+    if scene.summarise is not None:  # e.g. amplitude and phase over the last period
+        derived.update(scene.summarise(records))
     sizes = scene.sizes
     resolved = dict(p, density_method=info["density_method"],
                     particles=p["particles"] or system.n_fluid,

@@ -62,6 +62,16 @@ class Scene:
     no_exact_reason: str = ""
     extra_measures: Callable | None = None  # (pos, vel, mass, t) -> {name: float}
     extra_variables: dict = field(default_factory=dict)  # name -> (units, long_name)
+    # A time-dependent driving (None = steady: body_force and wall_velocity hold for all t):
+    # t -> (body force per axis, factor of wall_velocity, its rate d/dt) at time t
+    driving: Callable | None = None
+    # what needs the force pass's accelerations: (pos, vel, mass, acc, t) -> {name: float}
+    rate_measures: Callable | None = None
+    # (pos, t) -> the norm error_l2 divides by (None = the exact velocity's at t), and what it is
+    error_norm: Callable | None = None
+    error_norm_source: str = ""
+    summarise: Callable | None = None  # records -> {attribute: value}, after the run
+    attribute_units: dict = field(default_factory=dict)  # attribute -> units, of summarise's
 
     def __post_init__(self):
         n_wall = len(self.wall_position)
