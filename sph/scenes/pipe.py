@@ -7,6 +7,10 @@ of particles (spacing dx radially and along each ring, ring k carrying the annul
 between its radius +- dx/2, so the volumes add up to pi R^2 exactly and the wall
 is met cleanly at R - dx/2); wall particles continue the rings outside r = R.
 Exact solution: the Bessel series of sph.analytic.pipe.
+
+With ``womersley`` the force pulsates, F w(t) (sph.scenes.pulsation): Womersley flow from rest
+(sph.analytic.pulsatile_pipe); the flux, the centre-line velocity and the wall shear stress
+are measured (in place of flux_ratio, the start-up flow's).
 """
 from __future__ import annotations
 
@@ -14,9 +18,10 @@ import math
 
 import numpy as np
 
-from . import Profile, Scene, layout
+from . import Profile, Scene, layout, pulsation
 
 EXACT_SOURCE = "start-up pipe flow, Bessel series (e.g. Batchelor 1967, sect. 4.3; Szymanski 1932)"
+PULSATILE_SOURCE = "Womersley 1955, pulsatile pipe flow from rest (sph.analytic.pulsatile_pipe)"
 PARALLEL_FLOW = True  # the flow is parallel to the walls: a lattice stays one, its rows sliding
 IGNORED = {"walls": "its wall is always there; walls: false is the planar channel's "
                     "periodic box"}  # sph.scenes.geometry
@@ -70,6 +75,12 @@ def geometry(p: dict) -> dict:
              periods=(along * dx, 0.0, 0.0), body_force=(body_force(p), 0.0, 0.0),
              reference_speed=reference_speed(p))
     g["neighbours_estimate"] = layout.neighbours_estimate(g, 3)
+    shape = pulsation.pulse(p)
+    if shape is not None:
+        nu = p["viscosity"]
+        speed = pulsation.centreline_peak(shape, body_force(p), radius**2 / (4 * nu),
+                                          lambda w: pulsation.pipe_centre_gain(w, radius, nu))
+        g.update(pulsation.driven_geometry(p, g["body_force"], speed))
     return g
 
 
@@ -103,17 +114,44 @@ def build(p: dict) -> Scene:
     wall_r = np.hypot(wall[:, 1], wall[:, 2])
     normal = np.column_stack([np.zeros(len(wall)), wall[:, 1] / wall_r, wall[:, 2] / wall_r])
 
+    v_ref = g["reference_speed"]
+    shape = pulsation.pulse(p)
+    if shape is None:
+        def exact_r(r, t):
+            return exact_solution.velocity(r, t, radius, nu, force)
+
+        def flux(pos, vel, mass, t):
+            mean = float(np.sum(mass * vel[:, 0]) / np.sum(mass))
+            return {"flux_ratio": mean / (0.5 * v_ref) * np.sign(force or 1.0),
+                    "flux_ratio_exact": float(exact_solution.flux_ratio(t, radius, nu))}
+
+        measured = dict(extra_measures=flux, extra_variables={
+            "flux_ratio": ("1", "volume flux / steady flux"),
+            "flux_ratio_exact": ("1", "exact volume flux / steady flux")})
+        source = EXACT_SOURCE
+    else:
+        from ..analytic import pulsatile_pipe
+
+        waveform = shape.waveform(force)
+
+        def exact_r(r, t):
+            return pulsatile_pipe.velocity(r, t, radius, nu, waveform)
+
+        def section(pos):
+            return np.hypot(pos[:, 1], pos[:, 2])
+
+        measures = pulsation.flow_measures(
+            shape, force, np.pi * radius**2, 2 * np.pi * radius, 3, section, section, dx,
+            exact_r, lambda t: pulsatile_pipe.flux(t, radius, nu, waveform),
+            lambda t: pulsatile_pipe.wall_shear_stress(t, radius, nu, waveform))
+        measured = pulsation.scene_fields(shape, pulsation.body_force_driving(
+            shape, g["body_force"]), exact_r, section, dx, measures)
+        source = PULSATILE_SOURCE
+
     def exact(pos, t):
         u = np.zeros_like(pos)
-        u[:, 0] = exact_solution.velocity(np.hypot(pos[:, 1], pos[:, 2]), t, radius, nu, force)
+        u[:, 0] = exact_r(np.hypot(pos[:, 1], pos[:, 2]), t)
         return u
-
-    v_ref = g["reference_speed"]
-
-    def flux(pos, vel, mass, t):
-        mean = float(np.sum(mass * vel[:, 0]) / np.sum(mass))
-        return {"flux_ratio": mean / (0.5 * v_ref) * np.sign(force or 1.0),
-                "flux_ratio_exact": float(exact_solution.flux_ratio(t, radius, nu))}
 
     bins = p["profile_bins"] or max(2, g["particles_across"] // 2)
     profile = Profile("r", "profile bin centre, distance from the pipe axis",
@@ -125,13 +163,11 @@ def build(p: dict) -> Scene:
         wall_curvature=np.full(len(wall), 1 / radius),
         wall_axis=np.tile([1.0, 0.0, 0.0], (len(wall), 1)),
         body_force=g["body_force"], reference_speed=v_ref, exact_velocity=exact,
-        exact_source=EXACT_SOURCE, profile=profile,
+        exact_source=source, profile=profile,
         escaped=lambda pos: bool(np.any(pos[:, 1] ** 2 + pos[:, 2] ** 2 > radius**2)),
         sizes={key: g[key] for key in ("dx", "h", "support_radius", "particles_across",
                                        "particles_along", "segment_length", "wall_layers")},
-        extra_measures=flux,
-        extra_variables={"flux_ratio": ("1", "volume flux / steady flux"),
-                         "flux_ratio_exact": ("1", "exact volume flux / steady flux")})
+        **measured)
 
 
 def _disorder(p, fluid, dx, radius, length):

@@ -21,6 +21,8 @@ IGNORED = {  # parameter -> what the vortex has instead (sph.scenes.geometry)
     "length_ratio": "its box is diameter x diameter",
     "forcing": "it has no body force",
     "profile_bins": "it bins no profile; error_decay and error_l1_speed measure the field",
+    **{name: "it is not driven: the vortex decays freely" for name in
+       ("womersley", "pulse_amplitude", "pulse_mean", "pulse_harmonics")},
 }
 LAYOUTS = ("lattice", "random")  # it builds no box layout
 PARALLEL_FLOW = False  # its particles leave any lattice (sph.scheme)
