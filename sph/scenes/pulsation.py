@@ -30,6 +30,11 @@ The choices, each made once here:
   pair terms are antisymmetric, their corrections symmetric), so m <a_x> - m F is the force
   of the walls on the fluid; A is the cross-section (per unit depth in 2D), P the wetted
   perimeter; the mean over all walls (the resting and the moving one for couette).
+* flux from the particles: cross-section x mass-weighted mean velocity, against the exact
+  (continuum) flux. It carries the particles' quadrature: on the pipe's rings the midpoint
+  rule overstates a parabola's flux by (dx/R)^2 / 2 (tests/test_pipe.py), which dominates the
+  flux amplitude error where the flow is quasi-steady (+1.1 % at alpha 1, 12 across) and not
+  at alpha >= 4, where the oscillating profile is flat in the core (-0.04 % at 20 across).
 * amplitude and phase: ``harmonic_fit`` over the last full period of the outputs, of the SPH
   series and of the exact series at the same times (``summary``).
 """
