@@ -16,7 +16,9 @@
 #              across, shortest segment, steady state);
 #   lean       the lean page: studies sweeping length_ratio (long against short
 #              segment) and studies sweeping diameter (the thesis's fixed h
-#              against h proportional to dx: lean_fixed_h beside thesis).
+#              against h proportional to dx: lean_fixed_h beside thesis);
+#   pulsatile  the Womersley page (results/report/pulsatile/analysis.html):
+#              pulsatile cases (womersley given) of the channel and the pipe.
 # Write floats with a dot (1.0e-3): YAML reads 1e-3 as text.
 thesis_reference: config/thesis_reference.yaml
 
@@ -238,4 +240,72 @@ studies:
       t_end: 0.6
       output_interval: 0.01
       length_ratio: 3
+    case_notebooks: false
+
+  # ---- pulsatile (Womersley) flow: alpha x resolution x kernel, channel and pipe ----
+  # Pure oscillation F = F_v0 cos(omega t) from rest (pulse_mean 0: the flow reverses; a mean
+  # flow would still be starting up after three periods at alpha >= 10 and dominate the error).
+  # D = 1 mm, nu = 1e-6: the period is 1.571 s / alpha^2. One study per run length.
+  pulsatile_a1:
+    description: "Pulsatile flow, alpha = 1 (period 1.571 s): channel and pipe at 10 across, two kernels, 1.27 periods from rest (the transient is gone after 0.2 periods)"
+    analysis: pulsatile
+    grid:
+      scene: [poiseuille, pipe]
+      kernel: [quintic, wendland]
+    fixed:
+      particles_across: 10
+      womersley: 1.0
+      pulse_mean: 0.0
+      length_ratio: 0
+      t_end: 2.0
+      output_interval: 0.05
+    case_notebooks: false
+  pulsatile_channel_a4:
+    description: "Pulsatile channel flow, alpha = 4 (period 0.098 s): two kernels x 20/40 across, 3.05 periods from rest"
+    analysis: pulsatile
+    grid:
+      kernel: [quintic, wendland]
+      particles_across: [20, 40]
+    fixed: &pulse4
+      scene: poiseuille
+      womersley: 4.0
+      pulse_mean: 0.0
+      length_ratio: 0
+      t_end: 0.3
+      output_interval: 0.005
+    case_notebooks: false
+  pulsatile_pipe_a4:
+    description: "Womersley pipe flow, alpha = 4 (period 0.098 s): two kernels x 10/20 across, 3.05 periods from rest"
+    analysis: pulsatile
+    grid:
+      kernel: [quintic, wendland]
+      particles_across: [10, 20]
+    fixed:
+      <<: *pulse4
+      scene: pipe
+    case_notebooks: false
+  pulsatile_channel_a10_20:
+    description: "Pulsatile channel flow, alpha = 10 and 20 (periods 15.7 and 3.9 ms): two kernels x 20/40 across, 0.04 s from rest (2.5 and 10.2 periods)"
+    analysis: pulsatile
+    grid:
+      womersley: [10.0, 20.0]
+      kernel: [quintic, wendland]
+      particles_across: [20, 40]
+    fixed: &pulse10
+      scene: poiseuille
+      pulse_mean: 0.0
+      length_ratio: 0
+      t_end: 0.04
+      output_interval: 0.0005
+    case_notebooks: false
+  pulsatile_pipe_a10_20:
+    description: "Womersley pipe flow, alpha = 10 and 20 (periods 15.7 and 3.9 ms): two kernels x 10/20 across, 0.04 s from rest (2.5 and 10.2 periods)"
+    analysis: pulsatile
+    grid:
+      womersley: [10.0, 20.0]
+      kernel: [quintic, wendland]
+      particles_across: [10, 20]
+    fixed:
+      <<: *pulse10
+      scene: pipe
     case_notebooks: false

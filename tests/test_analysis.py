@@ -229,6 +229,14 @@ def test_extended_config_wiring():
         "tradeoff", "tradeoff_pipe", "tradeoff_couette", "tradeoff_taylor_green",
         "tradeoff_taylor_green_re1000"]
     assert study.analysis_studies(studies, "scenes") == ["channel_pipe"]
+    pulsatile = study.analysis_studies(studies, "pulsatile")
+    assert pulsatile == ["pulsatile_a1", "pulsatile_channel_a4", "pulsatile_pipe_a4",
+                         "pulsatile_channel_a10_20", "pulsatile_pipe_a10_20"]
+    pulsatile_cases = [case for name in pulsatile for case in cases[name].values()]
+    assert {case["scene"] for case in pulsatile_cases} == {"poiseuille", "pipe"}
+    assert {case["womersley"] for case in pulsatile_cases} == {1.0, 4.0, 10.0, 20.0}
+    assert all(len({c["kernel"] for c in pulsatile_cases if c["womersley"] == a}) >= 2
+               for a in (1.0, 4.0, 10.0, 20.0))
     assert set(studies["channel_pipe"]["grid"]["scene"]) == {"poiseuille", "pipe"}
     axes = study.stability_axes(studies)
     assert set(axes) == set(study.analysis_studies(studies, "stability")) and len(axes) >= 5

@@ -25,7 +25,7 @@ from sph import budget as sph_budget
 from sph import params as sph_params
 
 #: The analysis pages a study can feed (its ``analysis`` option).
-ANALYSES = ("tradeoff", "stability", "lean", "scenes")
+ANALYSES = ("tradeoff", "stability", "lean", "scenes", "pulsatile")
 #: Grid keys that do not count as the swept axis of a stability study.
 STABILITY_NON_AXES = ("kernel", "scene")
 #: Parameters that are per-study options rather than grid/fixed values.
@@ -41,9 +41,10 @@ STUDY_OPTIONS = {
                  "description": "the analysis page this study feeds: tradeoff (speed "
                                 "against accuracy), stability (one axis of the stability "
                                 "map: grid = kernel x that axis), lean (segment length, "
-                                "fixed h against the thesis grid) or scenes (planar "
+                                "fixed h against the thesis grid), scenes (planar "
                                 "channel against round pipe: grid with scene poiseuille "
-                                "and pipe)"},
+                                "and pipe) or pulsatile (Womersley flow: particles per "
+                                "Stokes layer, cost, the quasi-steady model, against alpha)"},
 }
 #: sph parameters the config may not set in grid/fixed (they are study options).
 RESERVED_PARAMETERS = ("threads",)

@@ -170,3 +170,53 @@ if SCENE_STUDIES:
             "../scripts/channel_pipe_section.py"
 
     LANDING_SECTIONS.append("results/report/sections/channel_pipe.html")
+
+
+# Pulsatile (Womersley) flow (studies with `analysis: pulsatile`); the case files are keyed
+# study/case, since the per-alpha studies share case names.
+PULSATILE_STUDIES = study_lib.analysis_studies(STUDIES, "pulsatile")
+PULSATILE_CASES = {f"{study}/{case}": f"results/{study}/cases/{case}.nc"
+                   for study in PULSATILE_STUDIES for case in CASES[study]}
+
+
+if PULSATILE_STUDIES:
+
+    rule pulsatile_analysis:
+        input:
+            cases=list(PULSATILE_CASES.values()),
+            notebook=BASEDIR / "notebooks" / "pulsatile.ipynb",
+        output:
+            notebook="results/analysis/notebooks/pulsatile.ipynb",
+            html=report("results/report/pulsatile/analysis.html",
+                        caption="../report/study_page.rst", category="pulsatile",
+                        subcategory="Analysis"),
+        params:
+            parameters=lambda wc, input: {"case_files": resolved(PULSATILE_CASES),
+                                          "studies": PULSATILE_STUDIES},
+        log:
+            "results/analysis/logs/pulsatile.log",
+        benchmark:
+            "results/analysis/benchmarks/pulsatile.tsv"
+        conda:
+            "../envs/sph.yaml"
+        script:
+            "../scripts/render_notebook.py"
+
+    rule pulsatile_section:
+        input:
+            cases=list(PULSATILE_CASES.values()),
+            page="results/report/pulsatile/analysis.html",
+        output:
+            "results/report/sections/pulsatile.html",
+        params:
+            case_files=PULSATILE_CASES,
+        log:
+            "results/analysis/logs/pulsatile_section.log",
+        benchmark:
+            "results/analysis/benchmarks/pulsatile_section.tsv"
+        conda:
+            "../envs/sph.yaml"
+        script:
+            "../scripts/pulsatile_section.py"
+
+    LANDING_SECTIONS.append("results/report/sections/pulsatile.html")

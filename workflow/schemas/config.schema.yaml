@@ -981,10 +981,12 @@ properties:
             - stability
             - lean
             - scenes
+            - pulsatile
             description: 'the analysis page this study feeds: tradeoff (speed against accuracy), stability
               (one axis of the stability map: grid = kernel x that axis), lean (segment length, fixed
-              h against the thesis grid) or scenes (planar channel against round pipe: grid with scene
-              poiseuille and pipe)'
+              h against the thesis grid), scenes (planar channel against round pipe: grid with scene poiseuille
+              and pipe) or pulsatile (Womersley flow: particles per Stokes layer, cost, the quasi-steady
+              model, against alpha)'
         required:
         - grid
         additionalProperties: false
