@@ -78,7 +78,7 @@ def step_count(p: dict[str, Any], dt_max: float) -> float:
 #: given parameters that can drive the step count (a tie names the first)
 STEP_DRIVERS = ("dt_factor", "body_force", "v0", "sound_speed_factor", "viscosity", "diameter",
                 "smoothing_length", "h_over_dx", "particles_across", "particles", "wall_layers",
-                "t_end", "output_interval")
+                "t_end", "output_interval", "womersley", "pulse_harmonics")
 
 
 def check_steps(params: dict[str, Any], p: dict[str, Any], dt_max: float,

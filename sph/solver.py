@@ -66,7 +66,7 @@ def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple[float, float, 
         dt_factor = acoustic_dt_factor = p["dt_factor"]
     dt_max = stable_time_step(g["h"], c0, g["reference_speed"], force, p["viscosity"],
                               dt_factor, g["wall_layers"], acoustic_dt_factor,
-                              g.get("driving_period"))
+                              g.get("shortest_driving_period"))
     return dt_max, dt_factor, acoustic_dt_factor, c0
 
 

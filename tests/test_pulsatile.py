@@ -104,6 +104,15 @@ def test_time_step_resolves_the_driving_period():
     assert info["dt"] == pytest.approx(info["dt_factor"] * period / 64)
     slow = plan(dict(scene="pipe", particles_across=20, length_ratio=0, womersley=1.0))
     assert slow["dt"] == steady["dt"]  # where the period is long the viscous limit binds
+    # harmonics: the highest one's period (k = 3 here; the zero amplitude of k = 4 is none)
+    harmonic = plan(dict(scene="poiseuille", particles_across=20, length_ratio=0,
+                         womersley=10.0, pulse_harmonics="0.5:30,0.2:-60,0:0"))
+    assert harmonic["dt"] == pytest.approx(harmonic["dt_factor"] * harmonic["driving_period"]
+                                           / 3 / 64)
+    # a period too short for max_steps is refused naming womersley
+    with pytest.raises(ParameterError) as refused:
+        plan(dict(particles_across=20, length_ratio=0, womersley=1e4))
+    assert refused.value.name == "womersley"
 
 
 def test_steady_cases_take_the_steady_path(monkeypatch):

@@ -20,7 +20,8 @@ The choices, each made once here:
   Particles do exceed it a little: the Stokes layer's near-wall overshoot (Richardson's
   annular effect) and the start from rest reached 1.12 x it (pure oscillation, alpha 4-20,
   channel and pipe: the Mach number stays at 0.11 at the default sound_speed_factor).
-* time step: the driving's period bounds it (sph.integrator.stable_time_step).
+* time step: the period of the driving's highest harmonic bounds it
+  (sph.integrator.stable_time_step).
 * error_l2: normalised by the largest L2 norm of the exact velocity at the particles over
   the driving period that contains the output (sph.analytic.pulsatile.peak_rms), so that it
   stays meaningful where the flow reverses and its instantaneous norm passes through zero.
@@ -66,6 +67,12 @@ class Pulse:
     @property
     def period(self) -> float:
         return 2.0 * math.pi / self.omega
+
+    @property
+    def shortest_period(self) -> float:
+        """The period of the highest harmonic with an amplitude (the fundamental's if none)."""
+        highest = max((k for k, (a, _) in enumerate(self.harmonics, 1) if a != 0), default=1)
+        return self.period / highest
 
     @property
     def peak(self) -> float:
@@ -150,7 +157,8 @@ def driven_geometry(p: dict, force: tuple, reference_speed: float) -> dict:
         name = "body_force" if p["body_force"] is not None else "v0"
         raise ParameterError(name, p[name], "a nonzero steady driving S when womersley is given "
                              "(the pulsatile driving is S times the waveform)")
-    return dict(driving_period=shape.period, reference_speed=reference_speed,
+    return dict(driving_period=shape.period, shortest_driving_period=shape.shortest_period,
+                reference_speed=reference_speed,
                 peak_body_force=tuple(abs(f) * shape.peak for f in force))
 
 
