@@ -167,3 +167,13 @@ def test_error_against_particles_draws_one_line_per_scene_and_kernel():
     fig = plotting.error_vs_particles(cases)
     labels = sorted(line.get_label() for line in fig.axes[0].lines)
     assert labels == ["pipe, quintic", "poiseuille, quintic"]
+
+
+def test_scene_quantities_of_a_pulsatile_case_draw_flux_centre_line_and_wall_stress():
+    ds = sph.run(dict(SHORT, womersley=10.0, pulse_mean=0.0, t_end=0.02, output_interval=0.002))
+    fig = plotting.scene_quantities(ds)
+    assert [ax.get_ylabel().split(" [")[0] for ax in fig.axes] == [
+        "volume flux", "centre-line velocity", "wall shear stress / rho"]
+    for ax in fig.axes:  # exact line and SPH markers, one point per output
+        assert [len(line.get_xdata()) for line in ax.lines] == [10, 10]
+    assert plotting.scene_quantities(sph.run(SHORT)) is None  # the steady channel has none

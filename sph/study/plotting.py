@@ -131,8 +131,12 @@ def particle_snapshots(ds: xr.Dataset) -> plt.Figure:
 
 def scene_quantities(ds: xr.Dataset) -> plt.Figure | None:
     """The scene's own quantities over time against their exact values: the volume flux
-    of the pipe, the kinetic energy decay of the Taylor-Green vortex (None otherwise)."""
-    pairs = [("flux_ratio", "flux_ratio_exact", "volume flux / steady flux")]
+    of the pipe, the kinetic energy decay of the Taylor-Green vortex, the flux, centre-line
+    velocity and wall shear stress of a pulsatile case (None otherwise)."""
+    pairs = [("flux_ratio", "flux_ratio_exact", "volume flux / steady flux"),
+             ("flux", "flux_exact", "volume flux"),
+             ("centreline_velocity", "centreline_velocity_exact", "centre-line velocity [m/s]"),
+             ("wall_shear_stress", "wall_shear_stress_exact", "wall shear stress / rho [m2/s2]")]
     if "kinetic_energy_ratio" in ds:
         from sph.analytic import taylor_green
 
