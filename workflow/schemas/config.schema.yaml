@@ -98,15 +98,15 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: smoothing length / particle spacing (null = the kernel's default, sph.kernels)
-                    [-]
+                  description: smoothing length / particle spacing (null = the kernel's default on a lattice,
+                    or its wider one for disordered particles; sph.kernels) [-]
                   type:
                   - number
                   - 'null'
                   minimum: 0.5
                   maximum: 4.0
                 description: 'values to sweep: smoothing length / particle spacing (null = the kernel''s
-                  default, sph.kernels) [-]'
+                  default on a lattice, or its wider one for disordered particles; sph.kernels) [-]'
               smoothing_length:
                 type: array
                 minItems: 1
@@ -268,14 +268,16 @@ properties:
                 uniqueItems: true
                 items:
                   description: density from kernel summation or the continuity equation; auto = continuity
-                    for taylor_green, summation otherwise [-]
+                    for disordered particles or an initial pressure field, summation otherwise (sph.scheme)
+                    [-]
                   type: string
                   enum:
                   - auto
                   - summation
                   - continuity
                 description: 'values to sweep: density from kernel summation or the continuity equation;
-                  auto = continuity for taylor_green, summation otherwise [-]'
+                  auto = continuity for disordered particles or an initial pressure field, summation otherwise
+                  (sph.scheme) [-]'
               eta2:
                 type: array
                 minItems: 1
@@ -302,42 +304,43 @@ properties:
                 uniqueItems: true
                 items:
                   description: 'form of the Laplacian correction: trace = one factor per particle, tensor
-                    = a 2 x 2 matrix (2D); auto = tensor where rows slide [-]'
+                    = a 2 x 2 matrix (2D); auto = tensor in a walled 2D flow (sph.scheme) [-]'
                   type: string
                   enum:
                   - auto
                   - trace
                   - tensor
                 description: 'values to sweep: form of the Laplacian correction: trace = one factor per
-                  particle, tensor = a 2 x 2 matrix (2D); auto = tensor where rows slide [-]'
+                  particle, tensor = a 2 x 2 matrix (2D); auto = tensor in a walled 2D flow (sph.scheme)
+                  [-]'
               background_pressure:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
                   description: pressure added in the pressure gradient, / (rho0 U^2); null = the kernel's
-                    value where rows slide (sph.solver), else 0 [-]
+                    value in a walled flow, else 0 (sph.scheme) [-]
                   type:
                   - number
                   - 'null'
                   minimum: 0.0
                   maximum: 1000.0
                 description: 'values to sweep: pressure added in the pressure gradient, / (rho0 U^2);
-                  null = the kernel''s value where rows slide (sph.solver), else 0 [-]'
+                  null = the kernel''s value in a walled flow, else 0 (sph.scheme) [-]'
               smoothing_correction:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: fourth-order viscous term L_h - c L_h^2; auto = where the scene asks for
-                    it (taylor_green) [-]
+                  description: fourth-order viscous term L_h - c L_h^2; auto = in a flow without walls
+                    (sph.scheme) [-]
                   type: string
                   enum:
                   - auto
                   - none
                   - 'on'
-                description: 'values to sweep: fourth-order viscous term L_h - c L_h^2; auto = where the
-                  scene asks for it (taylor_green) [-]'
+                description: 'values to sweep: fourth-order viscous term L_h - c L_h^2; auto = in a flow
+                  without walls (sph.scheme) [-]'
               wall_velocity:
                 type: array
                 minItems: 1
@@ -436,25 +439,31 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: delta-plus particle shifting during the run; auto = on for a disordered
-                    layout or taylor_green [-]
+                  description: 'delta-plus particle shifting during the run; auto = on for disordered
+                    particles: a random layout, a jitter or a flow not parallel to walls (sph.scheme)
+                    [-]'
                   type: string
                   enum:
                   - auto
                   - none
                   - 'on'
                 description: 'values to sweep: delta-plus particle shifting during the run; auto = on
-                  for a disordered layout or taylor_green [-]'
+                  for disordered particles: a random layout, a jitter or a flow not parallel to walls
+                  (sph.scheme) [-]'
               shifting_coefficient:
                 type: array
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: A of the shifting diffusivity D = A h U dt [-]
-                  type: number
+                  description: A of the shift diffusivity K = A h U (null = 4 in a walled flow, 16 without
+                    walls; sph.scheme) [-]
+                  type:
+                  - number
+                  - 'null'
                   exclusiveMinimum: 0.0
                   maximum: 1000.0
-                description: 'values to sweep: A of the shifting diffusivity D = A h U dt [-]'
+                description: 'values to sweep: A of the shift diffusivity K = A h U (null = 4 in a walled
+                  flow, 16 without walls; sph.scheme) [-]'
               density_diffusion:
                 type: array
                 minItems: 1
@@ -475,14 +484,14 @@ properties:
                 uniqueItems: true
                 items:
                   description: 'density difference of the density diffusion: molteni = rho_a - rho_b,
-                    antuono = less the mean gradient; auto = the scene''s choice [-]'
+                    antuono = less the mean gradient; auto = molteni [-]'
                   type: string
                   enum:
                   - auto
                   - molteni
                   - antuono
                 description: 'values to sweep: density difference of the density diffusion: molteni =
-                  rho_a - rho_b, antuono = less the mean gradient; auto = the scene''s choice [-]'
+                  rho_a - rho_b, antuono = less the mean gradient; auto = molteni [-]'
               relaxation:
                 type: array
                 minItems: 1
@@ -676,8 +685,8 @@ properties:
                 minimum: 0.0
                 maximum: 1000.0
               h_over_dx:
-                description: smoothing length / particle spacing (null = the kernel's default, sph.kernels)
-                  [-]
+                description: smoothing length / particle spacing (null = the kernel's default on a lattice,
+                  or its wider one for disordered particles; sph.kernels) [-]
                 type:
                 - number
                 - 'null'
@@ -765,7 +774,8 @@ properties:
                 maximum: 1000000.0
               density_method:
                 description: density from kernel summation or the continuity equation; auto = continuity
-                  for taylor_green, summation otherwise [-]
+                  for disordered particles or an initial pressure field, summation otherwise (sph.scheme)
+                  [-]
                 type: string
                 enum:
                 - auto
@@ -781,7 +791,7 @@ properties:
                 type: boolean
               laplacian_correction_form:
                 description: 'form of the Laplacian correction: trace = one factor per particle, tensor
-                  = a 2 x 2 matrix (2D); auto = tensor where rows slide [-]'
+                  = a 2 x 2 matrix (2D); auto = tensor in a walled 2D flow (sph.scheme) [-]'
                 type: string
                 enum:
                 - auto
@@ -789,15 +799,15 @@ properties:
                 - tensor
               background_pressure:
                 description: pressure added in the pressure gradient, / (rho0 U^2); null = the kernel's
-                  value where rows slide (sph.solver), else 0 [-]
+                  value in a walled flow, else 0 (sph.scheme) [-]
                 type:
                 - number
                 - 'null'
                 minimum: 0.0
                 maximum: 1000.0
               smoothing_correction:
-                description: fourth-order viscous term L_h - c L_h^2; auto = where the scene asks for
-                  it (taylor_green) [-]
+                description: fourth-order viscous term L_h - c L_h^2; auto = in a flow without walls (sph.scheme)
+                  [-]
                 type: string
                 enum:
                 - auto
@@ -852,16 +862,19 @@ properties:
                 - consistent
                 - lattice
               shifting:
-                description: delta-plus particle shifting during the run; auto = on for a disordered layout
-                  or taylor_green [-]
+                description: 'delta-plus particle shifting during the run; auto = on for disordered particles:
+                  a random layout, a jitter or a flow not parallel to walls (sph.scheme) [-]'
                 type: string
                 enum:
                 - auto
                 - none
                 - 'on'
               shifting_coefficient:
-                description: A of the shifting diffusivity D = A h U dt [-]
-                type: number
+                description: A of the shift diffusivity K = A h U (null = 4 in a walled flow, 16 without
+                  walls; sph.scheme) [-]
+                type:
+                - number
+                - 'null'
                 exclusiveMinimum: 0.0
                 maximum: 1000.0
               density_diffusion:
@@ -874,7 +887,7 @@ properties:
                 maximum: 1.0
               density_diffusion_form:
                 description: 'density difference of the density diffusion: molteni = rho_a - rho_b, antuono
-                  = less the mean gradient; auto = the scene''s choice [-]'
+                  = less the mean gradient; auto = molteni [-]'
                 type: string
                 enum:
                 - auto
