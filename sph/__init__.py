@@ -14,7 +14,8 @@ def _numba_cache_dir() -> str:
     stale loop. A cache folder per digest of the loop modules cannot."""
     here = Path(__file__).parent
     digest = hashlib.sha256()
-    for name in ("equations", "integrator", "kernels", "neighbours", "regularisation"):
+    for name in ("equations", "integrator", "kernels", "neighbours", "regularisation",
+                 "viscous"):
         digest.update((here / f"{name}.py").read_bytes())
     for base in (here / "__pycache__", Path.home() / ".cache" / "sph"):
         folder = base / f"numba-{digest.hexdigest()[:12]}"

@@ -153,9 +153,37 @@ def neighbours_per_particle(info: dict[str, Any]) -> float:
 PAIRS_PER_SECOND = 1e8
 
 
+def passes_per_step(info: dict[str, Any]) -> float:
+    """Force passes per step, in units of the explicit step's (summation density, walls
+    and the acceleration pass): 1 for the explicit step; for rkl2 (sph.viscous) its force
+    pass, a second one for a continuity density, and two half super-steps of
+    ``stages_estimate`` stages at STAGE_PASS_COST each (a sparse product over the pairs
+    inside the support, not a force pass)."""
+    if info.get("viscous_integrator_applied", "explicit") != "rkl2":
+        return 1.0
+    from .viscous import STAGE_PASS_COST
+
+    extra = 1.0 if info.get("density_method") == "continuity" else 0.0
+    return 1.0 + extra + 2.0 * info["stages_estimate"] * STAGE_PASS_COST
+
+
+def pair_passes(info: dict[str, Any]) -> float:
+    """Estimated force passes of the run (steps x passes_per_step)."""
+    return float(info["steps"]) * float(info.get("pair_passes_per_step", 1.0))
+
+
+def passes_taken(system) -> float:
+    """The force passes a finished run took, counted as passes_per_step counts them."""
+    from .viscous import STAGE_PASS_COST
+
+    calls = system.calls
+    return float(calls["accelerations"] + calls["pressure_pass"]
+                 + STAGE_PASS_COST * calls["viscous_stages"])
+
+
 def cpu_hours(info: dict[str, Any]) -> float:
     """Estimated single-thread time of the run, hours."""
-    return float(info["estimated_pair_interactions"]) * float(info["steps"]) / PAIRS_PER_SECOND / 3600
+    return float(info["estimated_pair_interactions"]) * pair_passes(info) / PAIRS_PER_SECOND / 3600
 
 
 def check_work(info: dict[str, Any]) -> dict[str, Any]:
@@ -172,7 +200,9 @@ def check_work(info: dict[str, Any]) -> dict[str, Any]:
                          f"a case that finishes within max_cpu_hours = {p['max_cpu_hours']:g} "
                          f"CPU hours: this one needs ~{hours:.3g} ({info['fluid_particles']:.3g} "
                          f"fluid particles x {info['estimated_pair_interactions'] / max(info['fluid_particles'], 1):.0f} "
-                         f"neighbours x {info['steps']:.3g} steps at {PAIRS_PER_SECOND:.0e} pair "
+                         f"neighbours x {info['steps']:.3g} steps x "
+                         f"{info.get('pair_passes_per_step', 1.0):.3g} passes at "
+                         f"{PAIRS_PER_SECOND:.0e} pair "
                          f"interactions per second). The work is driven by {SIZE_PARAMETERS} "
                          f"and {STEP_PARAMETERS}; divide the particle count or the steps by "
                          f"{hours / p['max_cpu_hours']:.3g}, or raise max_cpu_hours")

@@ -161,6 +161,14 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        exclusive_minimum=True),
     _P("dt_factor", None, "-", float, "time step / the stable estimate of sph.integrator (null "
        "= the kernel's default, sph.kernels)", 0.0, 100.0, exclusive_minimum=True, nullable=True),
+    _P("viscous_integrator", "auto", "-", str, "time integration of the viscous term: "
+       "explicit = in the kick-drift-kick step, within dt <= f 0.125 h^2/nu; rkl2 = "
+       "Strang-split Runge-Kutta-Legendre super-steps at the accuracy step (sph.viscous); "
+       "auto = rkl2 where that step is >= 4 explicit steps, explicit elsewhere",
+       choices=("auto", "explicit", "rkl2")),
+    _P("dt_accuracy", 0.5, "-", float, "rkl2's time step / sqrt(tau_1 dx^2/nu), tau_1 = the "
+       "slowest viscous decay time of the flow (within the acoustic and body-force limits; "
+       "sph.viscous)", 0.0, 100.0, exclusive_minimum=True),
     _P("particle_mass", "consistent", "-", str, "consistent = masses scaled so the initial "
        "summation density is rho0 everywhere; lattice = rho0 x the ideal lattice volume",
        choices=("consistent", "lattice")),

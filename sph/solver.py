@@ -23,9 +23,9 @@ from typing import Callable
 
 import numpy as np
 
-from . import budget, equations, io, kernels, measure, regularisation, scenes, scheme
+from . import budget, equations, io, kernels, measure, regularisation, scenes, scheme, viscous
 from .equations import density_from_pressure
-from .integrator import System, stable_time_step
+from .integrator import REFERENCE_WALL_LAYERS, System, stable_time_step
 from .params import ParameterError, ParameterWarning, parameter_hash, validate
 
 Progress = Callable[[float, float, int, int], None]  # (simulated t, t_end, step, steps)
@@ -37,7 +37,7 @@ def plan(params: dict) -> dict:
     budget.check_lengths(p)
     g = scenes.geometry(p)
     kernel = kernels.get(p["kernel"])
-    dt_max, dt_factor, acoustic_dt_factor, c0 = _time_step(p, g, kernel)
+    dt_max, dt_factor, acoustic_dt_factor, c0, split = _time_step(p, g, kernel)
     v_ref = g["reference_speed"]
     # refuses before the counts below overflow, naming the parameter that drives them
     budget.check_steps(params or {}, p, dt_max, steps_of=_step_count)
@@ -48,15 +48,20 @@ def plan(params: dict) -> dict:
                 **g, c0=c0, dt_factor=dt_factor, acoustic_dt_factor=acoustic_dt_factor,
                 dt=dt_max, output_times=outputs, steps=int(budget.step_count(p, dt_max)),
                 reynolds=reynolds, kernel_source=kernel.source,
-                estimated_pair_interactions=int(fluid * g["neighbours_estimate"]))
+                estimated_pair_interactions=int(fluid * g["neighbours_estimate"]),
+                viscous_integrator_applied=split["viscous_integrator_applied"],
+                explicit_dt=split["explicit_dt"], accuracy_dt=split["accuracy_dt"],
+                stages_estimate=split["stages_estimate"])
+    info["pair_passes_per_step"] = budget.passes_per_step(info)
     info["memory_bytes"] = budget.memory_bytes(info)
     info["estimated_cpu_hours"] = budget.cpu_hours(info)
     info.update(_warnings(p, v_ref / c0))
     return info
 
 
-def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple[float, float, float, float]:
-    """(stable time step, dt_factor, acoustic dt_factor, c0) of the case."""
+def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple:
+    """(time step, dt_factor, acoustic dt_factor, c0, the viscous integrator's choice) of
+    the case: the stable explicit step, or rkl2's (_viscous_step)."""
     force = max(abs(f) for f in g["body_force"])
     c0 = p["sound_speed_factor"] * g["reference_speed"]
     if p["dt_factor"] is None:
@@ -66,7 +71,34 @@ def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple[float, float, 
         dt_factor = acoustic_dt_factor = p["dt_factor"]
     dt_max = stable_time_step(g["h"], c0, g["reference_speed"], force, p["viscosity"],
                               dt_factor, g["wall_layers"], acoustic_dt_factor)
-    return dt_max, dt_factor, acoustic_dt_factor, c0
+    split = _viscous_step(p, g, dt_max, dt_factor, acoustic_dt_factor, c0)
+    return split["dt"], dt_factor, acoustic_dt_factor, c0, split
+
+
+def _viscous_step(p: dict, g: dict, explicit_dt: float, dt_factor: float,
+                  acoustic_dt_factor: float, c0: float) -> dict:
+    """The viscous integrator the case resolves to and its step (sph.viscous): the
+    explicit step, or the accuracy step within the acoustic and body-force limits."""
+    h, nu, v = g["h"], p["viscosity"], g["reference_speed"]
+    force = max(abs(f) for f in g["body_force"])
+    limits = [acoustic_dt_factor * 0.25 * h / (c0 + v)]  # as in stable_time_step
+    if force != 0.0:
+        limits.append(dt_factor * 0.25 * math.sqrt(h / force))
+    decay = getattr(scenes.module(p["scene"]), "VISCOUS_DECAY", viscous.CHANNEL_DECAY)
+    accuracy = viscous.accuracy_time_step(g["dx"], nu, p["diameter"], decay, p["dt_accuracy"])
+    split_dt = min(limits + [accuracy])
+    affine = g["wall_particles"] == 0 or p["wall_velocity"] != "adami"
+    if p["viscous_integrator"] == "rkl2" and not affine:
+        raise ParameterError("viscous_integrator", "rkl2", "explicit or auto with "
+                             "wall_velocity adami (its mirror velocity is not affine in the "
+                             "fluid particle's own velocity; quadratic and morris are)")
+    chosen = viscous.choose(p["viscous_integrator"], explicit_dt, split_dt, affine)
+    # the explicit viscous limit at dt_factor 1, for the plan's stage estimate
+    limit = 0.125 * h * h / nu / max(1.0, g["wall_layers"] / REFERENCE_WALL_LAYERS)
+    stages = viscous.planned_stages(split_dt, limit) if chosen == "rkl2" else 0
+    return dict(viscous_integrator_applied=chosen, explicit_dt=explicit_dt,
+                accuracy_dt=accuracy, dt=split_dt if chosen == "rkl2" else explicit_dt,
+                stages_estimate=stages)
 
 
 def _step_count(params: dict) -> float:
@@ -116,7 +148,8 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         rho[:n_fluid] = [density_from_pressure(x, p["density"], info["c0"], p["gamma"], tait)
                          for x in scene.initial_pressure]
     h = scene.sizes["h"]
-    system = System(
+    split = info.get("viscous_integrator_applied") == "rkl2"
+    system = (viscous.SplitSystem if split else System)(
         pos=np.ascontiguousarray(pos), vel=vel, rho=rho,
         mass=np.concatenate([scene.fluid_mass, scene.wall_mass]).astype(np.float64),
         wall_normal=np.ascontiguousarray(scene.wall_normal, dtype=np.float64),
@@ -260,6 +293,11 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         if p["laplacian_correction"] else "none",
         smoothing_correction=system.smoothing_c,
         density_diffusion_form="antuono" if system.antuono else "molteni",
+        viscous_integrator_applied=info["viscous_integrator_applied"],
+        viscous_stages=getattr(system, "stages_taken", 0),
+        viscous_stages_per_half_step=(float(np.mean(system.superstep_stages))
+                                      if getattr(system, "superstep_stages", None) else 0.0),
+        pair_passes=budget.passes_taken(system),
         threads_used=numba.get_num_threads(), warnings=" | ".join(info["warnings"]),
         # not recorded as parameters: the scene does not use them (sph.scenes.geometry)
         unused_parameters=", ".join(info["unused_parameters"]),

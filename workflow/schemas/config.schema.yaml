@@ -363,6 +363,37 @@ properties:
                   maximum: 100.0
                 description: 'values to sweep: time step / the stable estimate of sph.integrator (null
                   = the kernel''s default, sph.kernels) [-]'
+              viscous_integrator:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'time integration of the viscous term: explicit = in the kick-drift-kick
+                    step, within dt <= f 0.125 h^2/nu; rkl2 = Strang-split Runge-Kutta-Legendre super-steps
+                    at the accuracy step (sph.viscous); auto = rkl2 where that step is >= 4 explicit steps,
+                    explicit elsewhere [-]'
+                  type: string
+                  enum:
+                  - auto
+                  - explicit
+                  - rkl2
+                description: 'values to sweep: time integration of the viscous term: explicit = in the
+                  kick-drift-kick step, within dt <= f 0.125 h^2/nu; rkl2 = Strang-split Runge-Kutta-Legendre
+                  super-steps at the accuracy step (sph.viscous); auto = rkl2 where that step is >= 4
+                  explicit steps, explicit elsewhere [-]'
+              dt_accuracy:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: rkl2's time step / sqrt(tau_1 dx^2/nu), tau_1 = the slowest viscous decay
+                    time of the flow (within the acoustic and body-force limits; sph.viscous) [-]
+                  type: number
+                  exclusiveMinimum: 0.0
+                  maximum: 100.0
+                description: 'values to sweep: rkl2''s time step / sqrt(tau_1 dx^2/nu), tau_1 = the slowest
+                  viscous decay time of the flow (within the acoustic and body-force limits; sph.viscous)
+                  [-]'
               particle_mass:
                 type: array
                 minItems: 1
@@ -400,17 +431,6 @@ properties:
                   exclusiveMinimum: 0.0
                   maximum: 1000.0
                 description: 'values to sweep: A of the shifting diffusivity D = A h U dt [-]'
-              shifting_interval:
-                type: array
-                minItems: 1
-                uniqueItems: true
-                items:
-                  description: shift every this many steps, with that many steps' diffusivity [-]
-                  type: integer
-                  minimum: 1
-                  maximum: 100
-                description: 'values to sweep: shift every this many steps, with that many steps'' diffusivity
-                  [-]'
               density_diffusion:
                 type: array
                 minItems: 1
@@ -773,6 +793,22 @@ properties:
                 - 'null'
                 exclusiveMinimum: 0.0
                 maximum: 100.0
+              viscous_integrator:
+                description: 'time integration of the viscous term: explicit = in the kick-drift-kick
+                  step, within dt <= f 0.125 h^2/nu; rkl2 = Strang-split Runge-Kutta-Legendre super-steps
+                  at the accuracy step (sph.viscous); auto = rkl2 where that step is >= 4 explicit steps,
+                  explicit elsewhere [-]'
+                type: string
+                enum:
+                - auto
+                - explicit
+                - rkl2
+              dt_accuracy:
+                description: rkl2's time step / sqrt(tau_1 dx^2/nu), tau_1 = the slowest viscous decay
+                  time of the flow (within the acoustic and body-force limits; sph.viscous) [-]
+                type: number
+                exclusiveMinimum: 0.0
+                maximum: 100.0
               particle_mass:
                 description: consistent = masses scaled so the initial summation density is rho0 everywhere;
                   lattice = rho0 x the ideal lattice volume [-]
@@ -793,11 +829,6 @@ properties:
                 type: number
                 exclusiveMinimum: 0.0
                 maximum: 1000.0
-              shifting_interval:
-                description: shift every this many steps, with that many steps' diffusivity [-]
-                type: integer
-                minimum: 1
-                maximum: 100
               density_diffusion:
                 description: delta of the delta-SPH density diffusion (null = 0.1 with continuity density,
                   0 with summation) [-]
