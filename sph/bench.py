@@ -2,8 +2,10 @@
 
 channel (``poiseuille``): quintic, 80 particles across, a segment one diameter long;
 ``pipe``: quintic, 20 across, one diameter long (about as many fluid particles).
-Times whole kick-drift-kick steps (neighbour upkeep included) after a warm-up
-that compiles and fills caches; each figure is the median of ``repeats`` runs.
+Times whole kick-drift-kick steps of the explicit integrator (neighbour upkeep included)
+after a warm-up that compiles and fills caches; each figure is the median of ``repeats``
+runs. ``peer`` (``python -m sph bench --peer``) times whole runs beside PySPH's stock
+example instead.
 """
 from __future__ import annotations
 
@@ -32,7 +34,8 @@ def benchmark(threads: int = 1, repeats: int = 5, steps: int = 200,
 
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     label, reference = REFERENCES[scene]
-    info = plan(dict(reference, threads=threads))
+    # the force pass's rate: the explicit step is one pass (rkl2 adds its stages)
+    info = plan(dict(reference, threads=threads, viscous_integrator="explicit"))
     system, _ = build_system(info)
     start(system)
     pairs = system.interactions()
@@ -51,3 +54,41 @@ def benchmark(threads: int = 1, repeats: int = 5, steps: int = 200,
             "pair_interactions_per_step": pairs, "seconds_per_step": seconds,
             "pair_interactions_per_second": pairs / seconds,
             "pair_interactions_per_second_per_thread": pairs / seconds / threads}
+
+
+#: PySPH 1.0b2's stock examples/poiseuille.py (transport velocity formulation, quintic,
+#: h = dx, channel 0.4 D long, Re 0.0125) to nu t/d^2 = 2, one thread, on the 2-core
+#: development machine: (particles across, seconds, error) as measured for issue #19
+PEER = "PySPH 1.0b2 examples/poiseuille.py, one thread"
+PEER_FIGURES = ((30, 9.3, 0.0083), (60, 80.0, 0.0066))
+
+
+def peer(threads: int = 1, integrator: str = "auto", repeats: int = 3) -> list[dict]:
+    """Our channel at PySPH's resolutions and segment (0.4 D long: as many particles),
+    quintic at its defaults, from rest to nu t/d^2 = 2 (d = D/2: t = 0.5 s at D = 1 mm,
+    nu = 1e-6), whole runs (build, start, steps, outputs every 0.05 s) after a short
+    warm-up run that compiles; the median wall time of ``repeats`` runs and the relative
+    L2 error at the end."""
+    import numba
+
+    from .solver import run
+
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    rows = []
+    for across, peer_seconds, peer_error in PEER_FIGURES:
+        case = dict(kernel="quintic", particles_across=across, length_ratio=0.4, t_end=0.5,
+                    output_interval=0.05, threads=threads, viscous_integrator=integrator)
+        run(dict(case, t_end=0.05))  # warm-up: numba compiles (or loads) its loops
+        times, ds = [], None
+        for _ in range(repeats):
+            began = time.perf_counter()
+            ds = run(case)
+            times.append(time.perf_counter() - began)
+        seconds = statistics.median(times)
+        error = float(ds.error_l2.values[-1])
+        rows.append({"particles_across": across, "fluid_particles": int(ds.attrs["fluid_particles"]),
+                     "integrator": ds.attrs["viscous_integrator_applied"],
+                     "steps": int(ds.attrs["steps"]), "seconds": seconds, "error_l2": error,
+                     "peer_seconds": peer_seconds, "peer_error_l2": peer_error,
+                     "speedup": peer_seconds / seconds, "error_ratio": error / peer_error})
+    return rows

@@ -82,13 +82,17 @@ STEP_DRIVERS = ("dt_factor", "body_force", "v0", "sound_speed_factor", "viscosit
 
 
 def check_steps(params: dict[str, Any], p: dict[str, Any], dt_max: float,
-                steps_of: Callable[[dict], float] | None = None) -> float:
+                steps_of: Callable[[dict], float] | None = None,
+                steps: float | None = None) -> float:
     """The step count in floating point (inf if the step underflows); refuse it if it
     exceeds ``max_steps``. ``params`` are the given ones; the refusal names the one
     whose default would cut the count most (``steps_of(params)``: the count of other
-    parameters), else the first given of the spacing's and the step's parameters."""
+    parameters), else the first given of the spacing's and the step's parameters.
+    ``steps``: the count where the step varies (rkl2's schedule, sph.viscous), else
+    t_end / dt_max."""
     t_end, limit = p["t_end"], p["max_steps"]
-    steps = step_count(p, dt_max)
+    if steps is None:
+        steps = step_count(p, dt_max)
     outputs = math.floor(t_end / p["output_interval"] * (1 + 1e-12))
     if outputs > limit:
         raise ParameterError("output_interval", p["output_interval"],

@@ -184,8 +184,19 @@ def command_schema(args) -> int:
 
 
 def command_bench(args) -> int:
-    from .bench import benchmark
+    from .bench import PEER, benchmark, peer
 
+    if args.peer:
+        print(f"channel (quintic, 0.4 D long) from rest to nu t/d^2 = 2, {args.threads} "
+              f"thread(s), median of {args.repeats} whole runs, beside {PEER}:")
+        for row in peer(threads=args.threads, integrator=args.integrator,
+                        repeats=args.repeats):
+            print(f"  {row['particles_across']} across ({row['fluid_particles']} particles, "
+                  f"{row['integrator']}, {row['steps']} steps): {row['seconds']:.3g} s, "
+                  f"error_l2 {100 * row['error_l2']:.3g} %  |  PySPH {row['peer_seconds']:.3g} s, "
+                  f"{100 * row['peer_error_l2']:.3g} %  |  {row['speedup']:.3g}x faster, "
+                  f"{1 / row['error_ratio']:.3g}x smaller error")
+        return 0
     for name, value in benchmark(threads=args.threads, repeats=args.repeats, steps=args.steps,
                                  scene=args.scene).items():
         print(f"{name}: {value:.6g}" if isinstance(value, float) else f"{name}: {value}")
@@ -226,6 +237,10 @@ def main(argv=None) -> int:
     bench_parser.add_argument("--steps", type=int, default=200, help="steps per repeat")
     bench_parser.add_argument("--scene", default="poiseuille", choices=SCENES,
                               help="reference case of this scene (default poiseuille)")
+    bench_parser.add_argument("--peer", action="store_true", help="whole channel runs at 30 "
+                              "and 60 across beside PySPH's stock poiseuille example")
+    bench_parser.add_argument("--integrator", default="auto", choices=("auto", "explicit", "rkl2"),
+                              help="viscous_integrator of the --peer runs (default auto)")
     bench_parser.set_defaults(handler=command_bench)
     export_parser = sub.add_parser("export", help="particle snapshots as .vtu files for ParaView")
     export_parser.add_argument("case", help="case netCDF file")

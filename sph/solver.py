@@ -40,13 +40,16 @@ def plan(params: dict) -> dict:
     dt_max, dt_factor, acoustic_dt_factor, c0, split = _time_step(p, g, kernel)
     v_ref = g["reference_speed"]
     # refuses before the counts below overflow, naming the parameter that drives them
-    budget.check_steps(params or {}, p, dt_max, steps_of=_step_count)
+    schedule = split["schedule"]
+    steps = schedule.steps_to(p["t_end"]) if schedule else None
+    budget.check_steps(params or {}, p, dt_max, steps_of=_step_count, steps=steps)
     outputs = int(math.floor(p["t_end"] / p["output_interval"] * (1 + 1e-12)))
     fluid, wall = g["fluid_particles"], g["wall_particles"]
     reynolds = v_ref * p["diameter"] / p["viscosity"]
     info = dict(**scheme.resolve(p, g, kernel, dt_max), params=p,
                 **g, c0=c0, dt_factor=dt_factor, acoustic_dt_factor=acoustic_dt_factor,
-                dt=dt_max, output_times=outputs, steps=int(budget.step_count(p, dt_max)),
+                dt=dt_max, output_times=outputs,
+                steps=int(steps if schedule else budget.step_count(p, dt_max)), schedule=schedule,
                 reynolds=reynolds, kernel_source=kernel.source,
                 estimated_pair_interactions=int(fluid * g["neighbours_estimate"]),
                 viscous_integrator_applied=split["viscous_integrator_applied"],
@@ -96,9 +99,11 @@ def _viscous_step(p: dict, g: dict, explicit_dt: float, dt_factor: float,
     # the explicit viscous limit at dt_factor 1, for the plan's stage estimate
     limit = 0.125 * h * h / nu / max(1.0, g["wall_layers"] / REFERENCE_WALL_LAYERS)
     stages = viscous.planned_stages(split_dt, limit) if chosen == "rkl2" else 0
+    schedule = (viscous.Schedule(min(explicit_dt, split_dt), split_dt,
+                                 viscous.RAMP * p["dt_accuracy"]) if chosen == "rkl2" else None)
     return dict(viscous_integrator_applied=chosen, explicit_dt=explicit_dt,
                 accuracy_dt=accuracy, dt=split_dt if chosen == "rkl2" else explicit_dt,
-                stages_estimate=stages)
+                stages_estimate=stages, schedule=schedule)
 
 
 def _step_count(params: dict) -> float:
@@ -107,7 +112,10 @@ def _step_count(params: dict) -> float:
     p = validate(params)
     budget.check_lengths(p)
     g = scenes.geometry(p)
-    return budget.step_count(p, _time_step(p, g, kernels.get(p["kernel"]))[0])
+    dt, _, _, _, split = _time_step(p, g, kernels.get(p["kernel"]))
+    if split["schedule"] is not None:
+        return split["schedule"].steps_to(p["t_end"])
+    return budget.step_count(p, dt)
 
 
 #: reference speed / c0 above which the flow is not weakly compressible (density
@@ -246,35 +254,45 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
     # first step that reaches its time and records that step's exact time (the exact
     # solution is measured there too), so a run to t1 is, bit for bit, the start of a run
     # to t2 > t1, and writing more often changes what is written, not the trajectory.
-    dt, steps = info["dt"], info["steps"]
+    # (rkl2: the step follows its schedule, sph.viscous.Schedule, the same way: a function
+    # of the simulated time alone)
+    dt, steps, schedule = info["dt"], info["steps"], info["schedule"]
     records, snapshots = [], []
     status, reason, failed_at, failed_step = "completed", "", math.nan, -1
-    step = 0
+    step, now = 0, 0.0
+    t_end = steps * dt if schedule is None else p["t_end"]
     for k in range(1, info["output_times"] + 1):
         nominal = k * p["output_interval"]
-        while step * dt < nominal * (1 - 1e-12):
-            system.step(dt)
-            step += 1
+        while now < nominal * (1 - 1e-12):
+            if schedule is None:
+                system.step(dt)
+                step += 1
+                now = step * dt
+            else:
+                size = schedule.step(now)
+                system.step(size)
+                step += 1
+                now += size
             problem = _divergence(system, scene, p, info)
             if problem:
-                status, reason, failed_at, failed_step = "diverged", problem, step * dt, step
+                status, reason, failed_at, failed_step = "diverged", problem, now, step
                 break
             if progress is not None:
-                progress(step * dt, steps * dt, step, steps)
+                progress(now, t_end, step, steps)
         if status == "diverged":
             break
-        record = measure.measure(system, scene, step * dt)
-        record.update(time=nominal, simulated_time=step * dt)
+        record = measure.measure(system, scene, now)
+        record.update(time=nominal, simulated_time=now)
         records.append(record)
         # first and latest output; the latest is the last one reached if the run diverges
         if snapshots:
-            snapshots[1:] = [_snapshot(system, step * dt)]
+            snapshots[1:] = [_snapshot(system, now)]
         else:
-            snapshots.append(_snapshot(system, step * dt))
+            snapshots.append(_snapshot(system, now))
     derived = {key: info[key] for key in (
         "dx", "h", "support_radius", "particles_along", "segment_length", "fluid_particles",
         "wall_particles", "dt", "c0", "reynolds", "dim", "acoustic_dt_factor", "mach_number",
-        "cpu_cores_available")}
+        "cpu_cores_available", "explicit_dt", "accuracy_dt")}
     derived.update(
         steps=step, mean_neighbours=interactions / system.n_fluid,
         pair_interactions_per_step=interactions, reference_speed=scene.reference_speed,
@@ -354,5 +372,6 @@ def _divergence(system: System, scene: scenes.Scene, p: dict, info: dict) -> str
 
 def _snapshot(system: System, t: float) -> dict:
     n = system.n_fluid
-    return dict(time=t, position=system.pos[:n].copy(), velocity=system.vel[:n].copy(),
-                density=system.rho[:n].copy(), pressure=system.p[:n].copy())
+    ordered = system.in_input_order  # the file keeps the particles' order as built
+    return dict(time=t, position=ordered(system.pos[:n]), velocity=ordered(system.vel[:n]),
+                density=ordered(system.rho[:n]), pressure=ordered(system.p[:n]))

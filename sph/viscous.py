@@ -53,6 +53,7 @@ from __future__ import annotations
 import functools
 import math
 from collections import namedtuple
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, prange
@@ -129,6 +130,53 @@ def accuracy_time_step(dx: float, nu: float, diameter: float, decay: float,
     """beta sqrt(tau_1 tau_dx): tau_1 = D^2 / (decay nu), the slowest viscous decay time
     (decay = lambda_1 D^2 / nu), tau_dx = dx^2 / nu (see the module docstring)."""
     return beta * dx * diameter / (nu * math.sqrt(decay))
+
+
+#: the start-up ramp's dt <= gamma t, gamma = RAMP x dt_accuracy (0.1 at the default)
+RAMP = 0.2
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """rkl2's step at time t: min(largest, max(smallest, ramp t)). ``smallest`` is the
+    explicit step, ``largest`` the accuracy step within the acoustic and body-force
+    limits, ``ramp`` gamma: an impulsively started flow's time scale at age t is t itself
+    (its boundary layers are sqrt(nu t) thick), so the step grows with it, geometrically,
+    and reaches the accuracy step at t = largest / gamma; from a smooth start the ramp
+    only costs ln(largest / smallest) / gamma steps. Like the step itself a function of
+    physics and resolution, never of t_end or the outputs."""
+    smallest: float
+    largest: float
+    ramp: float
+
+    def step(self, t: float) -> float:
+        return min(self.largest, max(self.smallest, self.ramp * t))
+
+    def steps_to(self, t_end: float, exact_below: int = 1_000_000) -> float:
+        """Steps to reach t_end (as the run takes them, in floating point); beyond
+        ``exact_below`` steps from the closed form of the three phases (constant
+        smallest, geometric growth, constant largest), to within a step or two."""
+        t, steps, stop = 0.0, 0, t_end * (1 - 1e-12)
+        while t < stop:
+            if steps >= exact_below:
+                return float(steps) + self._closed_form(t, stop)
+            t += self.step(t)
+            steps += 1
+        return float(steps)
+
+    def _closed_form(self, t: float, stop: float) -> float:
+        count = 0.0
+        first = min(stop, self.smallest / self.ramp)  # where ramp t overtakes smallest
+        if t < first:
+            count += math.ceil((first - t) / self.smallest)
+            t = max(t, first)
+        second = min(stop, self.largest / self.ramp)  # where it reaches largest
+        if t < second:
+            count += math.ceil(math.log(second / t) / math.log1p(self.ramp))
+            t = second
+        if t < stop:
+            count += math.ceil((stop - t) / self.largest)
+        return count
 
 
 def choose(requested: str, explicit_dt: float, split_dt: float, affine_walls: bool) -> str:
@@ -449,16 +497,17 @@ def _smoothing(f, a, offsets, fluid_count, index, coef, three):
 
 
 @njit(parallel=True, cache=True)
-def rkl2_superstep(vel, n_fluid, offsets, operator, force, tau, mu, nu, mut, gt, smooth,
-                   y0, rate0, ring, f, base):
-    """V(tau) by RKL2 with s = len(mu) - 1 stages, on the fluid rows of ``vel``:
-    Y_0 = v, Y_1 = Y_0 + mu~_1 tau V(Y_0), Y_j = mu_j Y_{j-1} + nu_j Y_{j-2}
+def rkl2_superstep(vel, n_fluid, offsets, operator, force, pressure, tau, mu, nu, mut, gt,
+                   smooth, y0, rate0, ring, f, base):
+    """v' = V(v) over tau by RKL2 with s = len(mu) - 1 stages, on the fluid rows of
+    ``vel``: Y_0 = v, Y_1 = Y_0 + mu~_1 tau V(Y_0), Y_j = mu_j Y_{j-1} + nu_j Y_{j-2}
     + (1 - mu_j - nu_j) Y_0 + mu~_j tau V(Y_{j-1}) + gamma~_j tau V(Y_0), v = Y_s, with
-    V(y) = base + wall_diag y + sum_b K (y_a - y_b) [- smooth sum_b K (f_a - f_b),
-    f = V(y) - F, smooth = c / nu of the smoothing correction, where > 0] and
-    base = F + wall_const + wall_source F. One parallel loop per stage (two with the
-    smoothing correction); Y_j lives in ring[(j - 1) % 3]. (No fastmath: with it LLVM
-    vectorises the short sums with gathers, 2.5x slower.)"""
+    V(y) = F + P + base + f(y), f(y) = wall_diag y + sum_b K (y_a - y_b) [and
+    - smooth sum_b K (g_a - g_b), g = base + f(y), smooth = c / nu of the smoothing
+    correction, where > 0], base = wall_const + wall_source F, P = ``pressure`` (A's
+    acceleration, held). One parallel loop per stage (two with the smoothing correction);
+    Y_j lives in ring[(j - 1) % 3]. (No fastmath: with it LLVM vectorises the short sums
+    with gathers, 2.5x slower.)"""
     fluid_count = operator.fluid_count
     index = operator.index
     coef = operator.coef
@@ -470,7 +519,7 @@ def rkl2_superstep(vel, n_fluid, offsets, operator, force, tau, mu, nu, mut, gt,
     s = len(mu) - 1
     for a in prange(n_fluid):
         for c in range(dim):
-            value = force[c] + wall_const[a, c]
+            value = wall_const[a, c]
             for d in range(dim):
                 value += wall_source[a, c * dim + d] * force[d]
             base[a, c] = value
@@ -483,10 +532,10 @@ def rkl2_superstep(vel, n_fluid, offsets, operator, force, tau, mu, nu, mut, gt,
             for a in prange(n_fluid):
                 v0, v1, v2 = _viscous(prev1, a, offsets, fluid_count, index, coef, wall_diag,
                                       three)
-                f[a, 0] = base[a, 0] - force[0] + v0
-                f[a, 1] = base[a, 1] - force[1] + v1
+                f[a, 0] = base[a, 0] + v0
+                f[a, 1] = base[a, 1] + v1
                 if three:
-                    f[a, 2] = base[a, 2] - force[2] + v2
+                    f[a, 2] = base[a, 2] + v2
         mu_j = mu[j]
         nu_j = nu[j]
         mut_j = mut[j]
@@ -494,15 +543,19 @@ def rkl2_superstep(vel, n_fluid, offsets, operator, force, tau, mu, nu, mut, gt,
         for a in prange(n_fluid):
             if smooth > 0.0:
                 s0, s1, s2 = _smoothing(f, a, offsets, fluid_count, index, coef, three)
-                r0 = force[0] + f[a, 0] - smooth * s0
-                r1 = force[1] + f[a, 1] - smooth * s1
-                r2 = force[2] + f[a, 2] - smooth * s2 if three else 0.0
+                r0 = f[a, 0] - smooth * s0
+                r1 = f[a, 1] - smooth * s1
+                r2 = f[a, 2] - smooth * s2 if three else 0.0
             else:
                 v0, v1, v2 = _viscous(prev1, a, offsets, fluid_count, index, coef, wall_diag,
                                       three)
                 r0 = base[a, 0] + v0
                 r1 = base[a, 1] + v1
                 r2 = base[a, 2] + v2 if three else 0.0
+            r0 += force[0] + pressure[a, 0]
+            r1 += force[1] + pressure[a, 1]
+            if three:
+                r2 += force[2] + pressure[a, 2]
             if j == 1:
                 rate0[a, 0] = r0
                 rate0[a, 1] = r1
@@ -543,6 +596,7 @@ class SplitSystem(System):
         n, dim = self.n_fluid, self.dim
         self._buffers = [np.zeros((n, dim)) for _ in range(4)] + [np.zeros((3, n, dim))]
         self.time = 0.0
+        self._still = np.zeros((n, dim))  # the drift's zero acceleration (kick_drift)
 
     def _operator_storage(self) -> Operator:
         entries, n, dim = self.nlist.pairs, self.n_fluid, self.dim
@@ -609,23 +663,25 @@ class SplitSystem(System):
         y0, rate0, f, base, ring = self._buffers
         smooth = self.smoothing_c / self.nu if self.smoothing_c > 0.0 else 0.0
         rkl2_superstep(self.vel, self.n_fluid, self.nlist.offsets, self.operator,
-                       self.force_at(self.time + 0.5 * tau), tau, mu, nu, mut, gt, smooth,
-                       y0, rate0, ring, f, base)
+                       self.force_at(self.time + 0.5 * tau), self.acc, tau, mu, nu, mut, gt,
+                       smooth, y0, rate0, ring, f, base)
         self.stages_taken += s
         self.superstep_stages.append(s)
         self.calls["viscous_stages"] += s
 
     def step(self, dt):
-        """V(dt/2) A(dt) V(dt/2); A is the kick-drift-kick of the pressure force (the
-        predicted end-of-step velocity for the artificial viscosity and the continuity
-        rate, as in System.step), with shifting between the drift and the force pass."""
+        """K(dt/2) D(dt) K(dt/2): the kicks are super-steps of v' = V(v) with the pressure
+        force of their configuration held (so a steady state, where V(v) = 0, is kept
+        exactly, whatever dt), the drift moves the particles at the half-step velocity
+        (and a continuity density by the trapezoid of its rate at both ends, at that
+        velocity); shifting between the drift and the force pass, as in System.step."""
         n = self.n_fluid
         self.superstep(0.5 * dt)
-        if not self.summation:  # D_n at the velocity A starts from
-            self.vforce[:n] = self.vel[:n]
+        self.vforce[:n] = self.vel[:n]
+        if not self.summation:  # D(x_n, v_{n+1/2})
             self._pressure_pass(assemble=False, hand_on=False)
             self.drho_previous = self.drho[:n].copy()
-        moved = equations.kick_drift(self.pos, self.vel, self.vforce, self.acc, n, dt,
+        moved = equations.kick_drift(self.pos, self.vel, self.vforce, self._still, n, dt,
                                      self.periods, self.nlist.reference)
         if moved >= 0.5 * self.skin:
             self.update_neighbours()
@@ -639,6 +695,5 @@ class SplitSystem(System):
         if not self.summation:
             self.rho[:n] = rho_n + 0.5 * dt * (self.drho_previous + self.drho[:n])
             equations.equation_of_state(self.particles(), self.eos())
-        equations.kick(self.vel, self.acc, n, 0.5 * dt)
         self.superstep(0.5 * dt)
         self.time += dt

@@ -227,15 +227,15 @@ def check_case(case: Mapping[str, Any], max_memory_mb: float | None = None) -> d
 
 
 def estimated_work(case: Mapping[str, Any]) -> float:
-    """Pair interactions over the whole run (steps x pairs per step, from
-    sph.plan): a cheap measure of how long a case takes, 0 if unknown."""
+    """Pair interactions over the whole run (force passes x pairs per pass, from
+    sph.plan and sph.budget.pair_passes): a cheap measure of how long a case takes, 0 if unknown."""
     from sph import plan
 
     try:
         info = plan(dict(case))
     except sph_params.ParameterError:  # refused by the config check anyway
         return 0.0
-    return float(info.get("steps", 0)) * float(info.get("estimated_pair_interactions", 0))
+    return sph_budget.pair_passes(info) * float(info.get("estimated_pair_interactions", 0))
 
 
 # --------------------------------------------------------------------------- expansion
