@@ -45,6 +45,11 @@ BASE_BYTES = 300e6  # interpreter, numpy, scipy, numba (compiled kernels), xarra
 #: their copy into the Dataset are in here too.
 BYTES_PER_PARTICLE = 400.0
 BYTES_PER_ENTRY = 60.0  # neighbour-list build transient per (directed) neighbour entry
+#: rkl2's assembled operator (sph.viscous.Operator), kept beside the list: per entry an
+#: int32 index and three float64 (coefficient, wall alpha and gamma), per fluid particle
+#: its counts, wall terms, bound and the super-step's seven scratch rows (3D)
+RKL2_BYTES_PER_ENTRY = 28.0
+RKL2_BYTES_PER_FLUID = 360.0
 BYTES_PER_OUTPUT = 2000.0  # one measurement record (a dict of floats) ...
 BYTES_PER_OUTPUT_BIN = 32.0  # ... and its two profiles, kept and copied into the Dataset
 #: Lengths are squared (h^2/nu in the time step, 2 nu v0/d^2 in the body force); below
@@ -142,7 +147,11 @@ def memory_bytes(info: dict[str, Any]) -> float:
     entries = float(info["fluid_particles"]) * neighbours_per_particle(info)
     bins = p["profile_bins"] or info["particles_across"]
     outputs = float(info["output_times"])
-    return (BASE_BYTES + BYTES_PER_PARTICLE * particles + BYTES_PER_ENTRY * entries
+    operator = 0.0
+    if info.get("viscous_integrator_applied") == "rkl2":
+        operator = (RKL2_BYTES_PER_ENTRY * entries
+                    + RKL2_BYTES_PER_FLUID * float(info["fluid_particles"]))
+    return (BASE_BYTES + BYTES_PER_PARTICLE * particles + BYTES_PER_ENTRY * entries + operator
             + outputs * (BYTES_PER_OUTPUT + BYTES_PER_OUTPUT_BIN * bins))
 
 
@@ -270,6 +279,8 @@ def check_memory(info: dict[str, Any], max_memory_mb: float | None = None) -> di
         return info
     k = neighbours_per_particle(info)
     per_particle = BYTES_PER_PARTICLE + BYTES_PER_ENTRY * k
+    if info.get("viscous_integrator_applied") == "rkl2":
+        per_particle += RKL2_BYTES_PER_ENTRY * k + RKL2_BYTES_PER_FLUID
     fit = max(0.0, (limit - BASE_BYTES) / per_particle)
     fits = (f"at most ~{fit:.3g} particles fit in {limit / 1e6:.0f} MB at ~{k:.0f} neighbours "
             "each" if fit >= 100 else f"at ~{k:.3g} neighbours per particle no useful case fits "

@@ -89,15 +89,15 @@ def _viscous_step(p: dict, g: dict, explicit_dt: float, dt_factor: float,
         limits.append(dt_factor * 0.25 * math.sqrt(h / force))
     decay = getattr(scenes.module(p["scene"]), "VISCOUS_DECAY", viscous.CHANNEL_DECAY)
     accuracy = viscous.accuracy_time_step(g["dx"], nu, p["diameter"], decay, p["dt_accuracy"])
-    split_dt = min(limits + [accuracy])
+    # the explicit viscous limit at dt_factor 1, for the plan's stage estimate
+    limit = 0.125 * h * h / nu / max(1.0, g["wall_layers"] / REFERENCE_WALL_LAYERS)
+    split_dt = min(limits + [accuracy, viscous.stage_limited_step(limit)])
     affine = g["wall_particles"] == 0 or p["wall_velocity"] != "adami"
     if p["viscous_integrator"] == "rkl2" and not affine:
         raise ParameterError("viscous_integrator", "rkl2", "explicit or auto with "
                              "wall_velocity adami (its mirror velocity is not affine in the "
                              "fluid particle's own velocity; quadratic and morris are)")
     chosen = viscous.choose(p["viscous_integrator"], explicit_dt, split_dt, affine)
-    # the explicit viscous limit at dt_factor 1, for the plan's stage estimate
-    limit = 0.125 * h * h / nu / max(1.0, g["wall_layers"] / REFERENCE_WALL_LAYERS)
     stages = viscous.planned_stages(split_dt, limit) if chosen == "rkl2" else 0
     schedule = (viscous.Schedule(min(explicit_dt, split_dt), split_dt,
                                  viscous.RAMP * p["dt_accuracy"]) if chosen == "rkl2" else None)

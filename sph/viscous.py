@@ -1,52 +1,61 @@
-"""The viscous term beyond its explicit limit: Strang splitting with RKL2 super-steps.
+"""The viscous term beyond its explicit limit: RKL2 super-steps in a split step.
 
 Where the explicit viscous limit dt <= f 0.125 h^2/nu binds (every low-Reynolds case), it
-is far below what the flow needs: the acoustic limit allows 1000x more in the thesis's
-regime. ``viscous_integrator: rkl2`` splits each step (Strang 1968) into
+is far below what the flow needs: in the thesis's regime the acoustic limit allows 1000x
+more. ``viscous_integrator: rkl2`` takes each step as
 
-    V(dt/2)  A(dt)  V(dt/2)
+    K(dt/2)  D(dt)  K(dt/2)
 
-V: dv/dt = L(x) v + b(x) + F at fixed positions: the laminar viscosity (Morris, Fox & Zhu
-1997) with the Laplacian correction and the wall model, and the body force. With the
-positions fixed the viscous term is affine in v: the LINEAR and QUADRATIC wall models give
-v_a - v_wall = alpha (v_a - u_wall) + gamma g_t with alpha, gamma from the geometry and g_t
-the wall-parallel body force / nu (sph.equations.quadratic_difference), and the density,
-the correction and the kernel weights are those of the configuration. So V is assembled
-once per configuration as a sparse matrix over the fluid pairs inside the support (the
-wall pairs fold into a diagonal and a source), and each stage is a sparse product, not a
-force pass. V is integrated by the second-order Runge-Kutta-Legendre super-step RKL2
+(velocity Verlet, Strang 1968). D drifts the particles at the half-step velocity (a
+continuity density by the trapezoid of its rate at both ends, at that velocity), with
+shifting after it as in sph.integrator. K integrates dv/dt = V(v) at fixed positions over
+dt/2, V(v) = L v + b + F + P: the laminar viscosity (Morris, Fox & Zhu 1997) with the
+Laplacian correction and the wall model, the body force F, and the pressure force and
+artificial viscosity P of the configuration, held. With the positions fixed the viscous
+term is affine in v: the LINEAR and QUADRATIC wall models give v_a - v_wall =
+alpha (v_a - u_wall) + gamma g_t with alpha, gamma from the geometry and g_t the
+wall-parallel body force / nu (sph.equations.quadratic_difference); density, correction
+and kernel weights are the configuration's. So L and b are assembled once per
+configuration, in the force pass, as a sparse matrix over the fluid pairs inside the
+support (wall pairs fold into a diagonal and a source), and a stage is a sparse product,
+not a force pass (assembled to round-off the explicit loop's viscous term:
+tests/test_viscous.py). K is the second-order Runge-Kutta-Legendre super-step RKL2
 (Meyer, Balsara & Aslam 2014, JCP 257, eqs. 16-20): s stages cover
 tau <= (s^2 + s - 2) / (2 rho), rho the spectral radius of L, here its Gershgorin bound
-(the operator is similar to a symmetric one, so its spectrum is real); stiff modes are
-damped (|R| <= 1 on the whole interval), not integrated. The smoothing correction
-L - c L_h^2 (flows without walls) is applied as two products per stage.
-A: pressure gradient, artificial viscosity and (continuity) density at fixed viscosity:
-the kick-drift-kick of sph.integrator (velocity Verlet), one force pass per step, with
-shifting between the drift and the force pass as there.
+(L is similar to a symmetric matrix: m_a K_ab = m_b K_ba, so its spectrum is real); stiff
+modes are damped, |R| <= 1 on the whole interval. The smoothing correction L - c L_h^2
+(flows without walls) takes two products per stage. One force pass per step, as the
+explicit step (two with a continuity density).
 
-Strang splitting keeps the step second order in time (each part is); V holds the body
-force and the wall source, so the steady profile, where the pressure force vanishes, is a
-fixed point of the split step as of the exact flow. Two half super-steps per step rather
-than one merged super-step between the A parts: RKL2's local error is (1/18)(lambda tau)^3
-(against 1/6 of the exponential: its stability polynomial's z^3 coefficient is 1/9), so
-two half steps are 4x more accurate than one step of dt for sqrt(2)x the stages, and the
-trajectory does not depend on when outputs are taken.
+Second order: each part is, and the split is symmetric. Holding P in the kicks (rather
+than splitting it off) makes every steady state, V(v) = 0, a fixed point of the step
+whatever dt: split off, the pressure's particle-scale components were kicked by dt P each
+step and damped only by RKL2's |R| ~ 1/2, an O(dt) error. Two half super-steps per step
+rather than one merged one: RKL2's local error is (1/18)(lambda tau)^3 (its stability
+polynomial's z^3 coefficient is 1/9 against 1/6), so two half steps are 4x more accurate
+than one of dt for sqrt(2)x the stages, and the trajectory does not depend on when
+outputs are taken.
 
-The step is set by accuracy (``accuracy_time_step``): dt = beta sqrt(tau_1 tau_dx), the
-geometric mean of the slowest viscous decay time tau_1 = 1/lambda_1 of the flow (the
-scene's VISCOUS_DECAY = lambda_1 D^2/nu, the channel's pi^2 where a scene does not say)
-and the diffusion time across one spacing tau_dx = dx^2/nu, within the acoustic and
-body-force limits of the explicit step. Time error ~ dt^2 and, on a lattice, space error
-~ dx^2 (the channel: 7.6e-5, 1.9e-5, 4.6e-6 at 20, 40, 80 across, t nu/D^2 = 0.5), so
-dt ~ dx keeps their ratio at every resolution; beta (``dt_accuracy``) is the measured
-value that keeps the error within a few % of the explicit scheme's (README). Like the
-explicit step it depends on physics and resolution only, never on t_end or outputs.
+The step is set by accuracy (``accuracy_time_step``, ``Schedule``): dt = beta
+sqrt(tau_1 tau_dx), the geometric mean of the flow's slowest viscous decay time
+tau_1 = 1/lambda_1 (the scene's VISCOUS_DECAY = lambda_1 D^2/nu; the channel's pi^2
+where a scene does not say) and the diffusion time across one spacing tau_dx = dx^2/nu;
+beta = ``dt_accuracy``. Time error ~ dt^2 and, on a lattice, space error ~ dx^2 (the
+channel: 7.6e-5, 1.9e-5, 4.6e-6 at 20, 40, 80 across, t nu/D^2 = 0.5), so dt ~ dx keeps
+their ratio at every resolution; the default 0.5 keeps the error within a few % of the
+explicit scheme's (README, "Time to error"). From rest, the step ramps as dt <= gamma t,
+gamma = RAMP beta (0.1), from the explicit step: an impulsively started flow's time scale
+at age t is t. Within the acoustic and body-force limits of the explicit step, and the
+step whose half steps the plan expects to need MAX_STAGES stages. Like the explicit step
+a function of physics and resolution only, never of t_end or the outputs.
 
-``auto`` (``choose``): rkl2 where this step exceeds the explicit step by AUTO_GAIN or
-more, that is where the explicit viscous limit is below the acoustic and body-force
-limits and the accuracy step by that much; explicit elsewhere (Re 100: the acoustic limit
-binds), bit for bit the explicit run. rkl2 needs a wall model affine in the fluid
-particle's own velocity (quadratic or morris); the mirror model (adami) stays explicit.
+``auto`` (``choose``): rkl2 where its step is AUTO_GAIN or more explicit steps, that is
+where the explicit viscous limit is below the acoustic and body-force limits and the
+accuracy step by that much; explicit elsewhere (Re 100: the acoustic limit binds), bit
+for bit the explicit run. rkl2 needs a wall model affine in the fluid particle's own
+velocity (quadratic or morris); with the mirror model (adami) auto stays explicit. The
+artificial viscosity sees the drift's velocity (first order in its velocity dependence;
+it is off by default).
 """
 from __future__ import annotations
 
@@ -78,6 +87,10 @@ CHANNEL_DECAY = math.pi**2
 #: dt_factor 1 (0.125 h^2/nu / stiffening), for the plan's stage estimate; measured
 #: (README "Cost model"), rounded up
 PLAN_SPECTRAL_RADIUS = 1.0
+#: most stages the plan lets a half step take: the step shrinks to what they cover
+#: (RKL2 stays stable with more, Meyer et al. 2014, but a step that needs them is no
+#: longer limited by accuracy but by the stiffness, e.g. a support far below the spacing)
+MAX_STAGES = 100
 #: cost of one stage (a sparse product over the pairs inside the support) in force
 #: passes, for the cost model (sph.budget); measured (README "Cost model")
 STAGE_PASS_COST = 0.1
@@ -152,7 +165,7 @@ class Schedule:
     def step(self, t: float) -> float:
         return min(self.largest, max(self.smallest, self.ramp * t))
 
-    def steps_to(self, t_end: float, exact_below: int = 1_000_000) -> float:
+    def steps_to(self, t_end: float, exact_below: int = 100_000) -> float:
         """Steps to reach t_end (as the run takes them, in floating point); beyond
         ``exact_below`` steps from the closed form of the three phases (constant
         smallest, geometric growth, constant largest), to within a step or two."""
@@ -184,6 +197,13 @@ def choose(requested: str, explicit_dt: float, split_dt: float, affine_walls: bo
     if requested != "auto":
         return requested
     return "rkl2" if affine_walls and split_dt >= AUTO_GAIN * explicit_dt else "explicit"
+
+
+def stage_limited_step(viscous_limit: float) -> float:
+    """The largest step whose half steps take at most MAX_STAGES stages by the plan's
+    estimate of the spectral radius (PLAN_SPECTRAL_RADIUS / viscous_limit)."""
+    s = MAX_STAGES
+    return 2.0 * STAGE_MARGIN * (s * s + s - 2) / 2.0 * viscous_limit / PLAN_SPECTRAL_RADIUS
 
 
 def planned_stages(dt: float, viscous_limit: float) -> int:

@@ -12,14 +12,17 @@ from sph.params import ParameterError
 
 # (--set assignments, parameter the message must name, text it must contain)
 INFEASIBLE = [
-    (["particles_across=10000", "length_ratio=1000"], "particles_across", "max_steps"),
+    (["particles_across=10000", "length_ratio=1000", "viscous_integrator=explicit"],
+     "particles_across", "max_steps"),
     (["particles_across=10000", "length_ratio=1000", "t_end=0.03"], "particles_across",
      "particles fit in"),
     # 1e7 particles need ~20 GB by the model: refused wherever less is available; the
     # limit is set so that the test does not depend on this machine's memory
     (["particles=10000000", "max_memory_mb=8000"], "particles", "particles fit in 8000 MB"),
-    # where the memory is there (24 GB here), ~28,000 CPU hours: refused as never finishing
-    (["particles=10000000", "max_memory_mb=1e9"], "particles", "max_cpu_hours = 1000"),
+    # where the memory is there (24 GB here), ~28,000 CPU hours with the explicit step:
+    # refused as never finishing (rkl2's ~50 CPU hours would run)
+    (["particles=10000000", "max_memory_mb=1e9", "viscous_integrator=explicit"], "particles",
+     "max_cpu_hours = 1000"),
     (["particles=10000000"], "particles", ""),  # by memory or by work, whichever comes first
     (["dt_factor=1e-300"], "dt_factor", "max_steps"),
     (["output_interval=1e-300"], "output_interval", "output_interval >="),
@@ -27,7 +30,8 @@ INFEASIBLE = [
     (["smoothing_length=1e-300"], "smoothing_length", ">= 1e-100 m"),
     (["diameter=1e-100"], "diameter", "max_steps"),
     (["smoothing_length=1e-100"], "smoothing_length", "max_steps"),
-    (["max_steps=1000"], "dt_factor", "t_end <="),
+    (["max_steps=1000", "viscous_integrator=explicit"], "dt_factor", "t_end <="),
+    (["max_steps=100", "output_interval=0.1"], "dt_factor", "t_end <="),  # rkl2: ~150 steps
     (["max_memory_mb=1"], "particles", "max_memory_mb = 1"),
     # h 0.3 of D (a wider kernel than the fluid is refused before: sph.scenes.layout)
     # at 10000 across: ~2.5e8 neighbours a particle
@@ -64,12 +68,15 @@ def test_memory_refusal_names_the_size_parameters_and_what_fits():
 
 
 def test_plan_estimates_memory_and_steps_and_the_defaults_fit():
-    info = sph.plan({})
+    info = sph.plan({"viscous_integrator": "explicit"})
     assert 250e6 < info["memory_bytes"] < 400e6  # measured peak: 289 MB
     # the step is the viscous limit at quintic's default dt_factor 1.5, whatever the
     # output interval; the run takes the steps that reach t_end = 0.6 s
     assert info["dt"] == pytest.approx(1.5 * 0.125 * info["h"] ** 2 / 1e-6, rel=1e-12)
     assert info["steps"] == math.ceil(0.6 / info["dt"]) == 4205
+    # the default (rkl2 here, sph.viscous): the accuracy step, ramped from the explicit one
+    default = sph.plan({})
+    assert default["viscous_integrator_applied"] == "rkl2" and default["steps"] < 200
     assert budget.check_memory(info, max_memory_mb=1000) is info
     bigger = sph.plan({"particles": 40000})
     assert bigger["memory_bytes"] > info["memory_bytes"]

@@ -16,7 +16,8 @@ TINY = ["--set", "particles_across=8", "--set", "length_ratio=0", "--set", "t_en
         "--set", "output_interval=0.01"]
 # ~ 3e5 steps of an 8-across case: tens of seconds, so a signal always lands mid-run
 LONG = ["--set", "particles_across=8", "--set", "length_ratio=0", "--set", "t_end=100",
-        "--set", "output_interval=1", "--progress-seconds", "0.2"]
+        "--set", "output_interval=1", "--set", "viscous_integrator=explicit",
+        "--progress-seconds", "0.2"]
 # Runs the CLI exactly as `python -m sph` does, with each netCDF variable's creation
 # slowed down and announced on stderr, so that a signal can be sent while the
 # temporary file is open and half written.

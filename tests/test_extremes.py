@@ -24,8 +24,9 @@ import pytest
 
 import sph
 
+# the explicit step's boundaries (viscous_integrator rkl2 is not bound by them: test_viscous)
 BASE = dict(kernel="quintic", particles_across=12, length_ratio=0, t_end=0.5,
-            output_interval=0.05)
+            output_interval=0.05, viscous_integrator="explicit")
 
 
 def run(**overrides):

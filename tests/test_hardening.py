@@ -284,7 +284,7 @@ def test_sph_run_warns_of_a_high_mach_number():
     (dict(v0=1000.0), "v0"),
     (dict(viscosity=1.0), "viscosity"),
     (dict(smoothing_length=1e-9), "smoothing_length"),
-    (dict(dt_factor=1e-6), "dt_factor"),
+    (dict(dt_factor=1e-6, viscous_integrator="explicit"), "dt_factor"),
     (dict(t_end=1e4, output_interval=1.0, max_steps=1e6), "t_end"),
 ])
 def test_a_step_count_refusal_names_the_parameter_that_drives_it(given, name):

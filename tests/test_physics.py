@@ -59,7 +59,7 @@ def test_momentum_without_walls_grows_as_force_times_time(kernel):
 
 def test_large_time_step_diverges_cleanly():
     ds = sph.run(dict(kernel="quintic", particles_across=10, length_ratio=0, dt_factor=8,
-                      t_end=0.5, output_interval=0.01))
+                      t_end=0.5, output_interval=0.01, viscous_integrator="explicit"))
     assert ds.attrs["status"] == "diverged"
     assert ds.attrs["divergence_reason"]
     assert 0 < ds.attrs["divergence_step"] < ds.attrs["steps"] + 1
@@ -120,8 +120,10 @@ def test_thesis_cells_are_beaten(kernel, particles, diameter, published):
 
 def test_time_integration_is_second_order():
     """Halving dt_factor (1 -> 0.5 -> 0.25) shrinks the change of the velocity profile by
-    ~4 (second order); the issue's bound is 3.4 (a first-order step gives 2)."""
+    ~4 (second order); the issue's bound is 3.4 (a first-order step gives 2). The explicit
+    step (rkl2's order: test_viscous)."""
     profiles = [sph.run(dict(SHORT, kernel="quintic", particles_across=12, dt_factor=f,
+                             viscous_integrator="explicit",
                              t_end=0.25, output_interval=0.25)).velocity_profile.values
                 for f in (1.0, 0.5, 0.25)]
     first = np.abs(profiles[0] - profiles[1]).max()

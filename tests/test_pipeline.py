@@ -24,7 +24,8 @@ TINY = {
         "pipe": {"grid": {"scene": ["pipe"]}, "fixed": dict(SHORT)},
         # a time step 20 x the stable one: the solver reports "diverged" (exit 0)
         "unstable": {"grid": {"dt_factor": [20.0]},
-                     "fixed": dict(SHORT, t_end=0.3, output_interval=0.05)},
+                     "fixed": dict(SHORT, t_end=0.3, output_interval=0.05,
+                                   viscous_integrator="explicit")},
         # 1e11 particles (~2e8 MB): accepted at planning because the config plans
         # for jobs of 1e9 MB (max_memory_mb below, as for a big cluster), refused by the
         # solver's own guard on this machine (exit 2, nothing allocated): a failed case

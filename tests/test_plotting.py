@@ -27,7 +27,7 @@ def close_figures():
 def runs():
     completed = {kernel: sph.run(dict(SHORT, kernel=kernel)) for kernel in ("quintic", "cubic")}
     diverged = sph.run(dict(SHORT, kernel="quintic", t_end=0.3, output_interval=0.05,
-                            dt_factor=20.0))
+                            dt_factor=20.0, viscous_integrator="explicit"))
     return completed, diverged
 
 

@@ -63,8 +63,9 @@ def test_throughput_can_be_calibrated(monkeypatch):
 
 def test_case_size_follows_the_time_step_formula():
     """steps = t_end / dt with dt = dt_factor min(0.25 h/(c0+v0), 0.125 h^2/nu, 0.25 sqrt(h/F))
-    and the quintic default dt_factor 1.5."""
-    size = resources.case_size({"particles": 10_000, "length_ratio": 4.0})
+    and the quintic default dt_factor 1.5 (the explicit step; rkl2's: test_viscous)."""
+    size = resources.case_size({"particles": 10_000, "length_ratio": 4.0,
+                                "viscous_integrator": "explicit"})
     across = (10_000 / 4.0) ** 0.5  # 50
     h = 0.8 * 1e-3 / across  # the quintic default h/dx
     nu, v0 = 1e-6, 1.25e-5

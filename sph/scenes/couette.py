@@ -13,6 +13,7 @@ from . import Scene, channel
 
 EXACT_SOURCE = "Morris, Fox & Zhu 1997 eq. 22 (start-up Couette flow)"
 PARALLEL_FLOW = True  # the flow is parallel to the walls: a lattice stays one, its rows sliding
+VISCOUS_DECAY = np.pi**2  # slowest decay rate x D^2/nu (sph.viscous)
 IGNORED = {"forcing": "it has no body force: the moving wall drives it"}  # sph.scenes.geometry
 
 

@@ -18,6 +18,7 @@ from . import Profile, Scene, layout
 
 EXACT_SOURCE = "start-up pipe flow, Bessel series (e.g. Batchelor 1967, sect. 4.3; Szymanski 1932)"
 PARALLEL_FLOW = True  # the flow is parallel to the walls: a lattice stays one, its rows sliding
+VISCOUS_DECAY = 4 * 2.404825557695773**2  # slowest decay rate x D^2/nu: (2 j_01)^2 (sph.viscous)
 IGNORED = {"walls": "its wall is always there; walls: false is the planar channel's "
                     "periodic box"}  # sph.scenes.geometry
 LAYOUTS = ("lattice", "random")  # it builds no box layout

@@ -14,6 +14,7 @@ from . import Scene, channel
 
 EXACT_SOURCE = "Morris, Fox & Zhu 1997 eq. 23 (thesis eq. 1.47 with its (2n+1)^3 restored)"
 PARALLEL_FLOW = True  # the flow is parallel to the walls: a lattice stays one, its rows sliding
+VISCOUS_DECAY = np.pi**2  # slowest decay rate x D^2/nu (sph.viscous)
 IGNORED: dict = {}  # it uses every parameter (the wall ones only with walls, sph.scenes.geometry)
 
 

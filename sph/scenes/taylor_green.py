@@ -24,6 +24,7 @@ IGNORED = {  # parameter -> what the vortex has instead (sph.scenes.geometry)
 }
 LAYOUTS = ("lattice", "random")  # it builds no box layout
 PARALLEL_FLOW = False  # its particles leave any lattice (sph.scheme)
+VISCOUS_DECAY = 8 * np.pi**2  # its decay rate x L^2/nu (sph.viscous)
 
 
 def geometry(p: dict) -> dict:
