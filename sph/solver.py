@@ -74,12 +74,13 @@ def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple:
         dt_factor = acoustic_dt_factor = p["dt_factor"]
     dt_max = stable_time_step(g["h"], c0, g["reference_speed"], force, p["viscosity"],
                               dt_factor, g["wall_layers"], acoustic_dt_factor)
-    split = _viscous_step(p, g, dt_max, dt_factor, acoustic_dt_factor, c0)
+    split = _viscous_step(p, g, dt_max, dt_factor, acoustic_dt_factor, c0,
+                          kernel.default_dt_factor(g["dim"]))
     return split["dt"], dt_factor, acoustic_dt_factor, c0, split
 
 
 def _viscous_step(p: dict, g: dict, explicit_dt: float, dt_factor: float,
-                  acoustic_dt_factor: float, c0: float) -> dict:
+                  acoustic_dt_factor: float, c0: float, kernel_dt_factor: float) -> dict:
     """The viscous integrator the case resolves to and its step (sph.viscous): the
     explicit step, or the accuracy step within the acoustic and body-force limits."""
     h, nu, v = g["h"], p["viscosity"], g["reference_speed"]
@@ -89,8 +90,9 @@ def _viscous_step(p: dict, g: dict, explicit_dt: float, dt_factor: float,
         limits.append(dt_factor * 0.25 * math.sqrt(h / force))
     decay = getattr(scenes.module(p["scene"]), "VISCOUS_DECAY", viscous.CHANNEL_DECAY)
     accuracy = viscous.accuracy_time_step(g["dx"], nu, p["diameter"], decay, p["dt_accuracy"])
-    # the explicit viscous limit at dt_factor 1, for the plan's stage estimate
-    limit = 0.125 * h * h / nu / max(1.0, g["wall_layers"] / REFERENCE_WALL_LAYERS)
+    # the explicit viscous step at the kernel's default dt_factor, for the stage estimate
+    limit = (kernel_dt_factor * 0.125 * h * h / nu
+             / max(1.0, g["wall_layers"] / REFERENCE_WALL_LAYERS))
     split_dt = min(limits + [accuracy, viscous.stage_limited_step(limit)])
     affine = g["wall_particles"] == 0 or p["wall_velocity"] != "adami"
     if p["viscous_integrator"] == "rkl2" and not affine:

@@ -83,10 +83,13 @@ STAGE_MARGIN = 0.9
 #: slowest viscous decay rate x D^2 / nu of the planar channel (and Couette gap), the
 #: default of a scene that declares no VISCOUS_DECAY
 CHANNEL_DECAY = math.pi**2
-#: Gershgorin bound of the assembled operator x the explicit viscous limit at
-#: dt_factor 1 (0.125 h^2/nu / stiffening), for the plan's stage estimate; measured
-#: (README "Cost model"), rounded up
-PLAN_SPECTRAL_RADIUS = 1.0
+#: the assembled operator's Gershgorin bound x the explicit viscous step at the kernel's
+#: default dt_factor (f 0.125 h^2/nu / stiffening), for the plan's stage estimate: at the
+#: default h/dx measured 0.80-1.10 in the channel (quintic, gaussian 0.80, quadratic 0.84,
+#: cubic 1.04, Wendland 1.10; the same at 17-46 across), 0.89-1.29 in the pipe (quintic
+#: 1.29, gaussian 0.93, cubic 0.89, quadratic 1.15, Wendland 1.24), 2.13 for the vortex
+#: (its smoothing correction adds c/nu rho^2); the largest of the walled flows
+PLAN_SPECTRAL_RADIUS = 1.3
 #: most stages the plan lets a half step take: the step shrinks to what they cover
 #: (RKL2 stays stable with more, Meyer et al. 2014, but a step that needs them is no
 #: longer limited by accuracy but by the stiffness, e.g. a support far below the spacing)
@@ -201,14 +204,15 @@ def choose(requested: str, explicit_dt: float, split_dt: float, affine_walls: bo
 
 def stage_limited_step(viscous_limit: float) -> float:
     """The largest step whose half steps take at most MAX_STAGES stages by the plan's
-    estimate of the spectral radius (PLAN_SPECTRAL_RADIUS / viscous_limit)."""
+    estimate of the spectral radius (PLAN_SPECTRAL_RADIUS / viscous_limit, the explicit
+    viscous step at the kernel's default dt_factor)."""
     s = MAX_STAGES
     return 2.0 * STAGE_MARGIN * (s * s + s - 2) / 2.0 * viscous_limit / PLAN_SPECTRAL_RADIUS
 
 
 def planned_stages(dt: float, viscous_limit: float) -> int:
-    """The plan's estimate of RKL2 stages per half step, from the explicit viscous limit
-    at dt_factor 1 (the run takes them from the assembled operator's bound)."""
+    """The plan's estimate of RKL2 stages per half step, from the explicit viscous step
+    at the kernel's default dt_factor (the run takes them from the operator's bound)."""
     return stages_for(PLAN_SPECTRAL_RADIUS * 0.5 * dt / viscous_limit)
 
 
