@@ -45,6 +45,11 @@ BASE_BYTES = 300e6  # interpreter, numpy, scipy, numba (compiled kernels), xarra
 #: their copy into the Dataset are in here too.
 BYTES_PER_PARTICLE = 400.0
 BYTES_PER_ENTRY = 60.0  # neighbour-list build transient per (directed) neighbour entry
+#: rkl2's assembled operator (sph.viscous.Operator), kept beside the list: per entry an
+#: int32 index and three float64 (coefficient, wall alpha and gamma), per fluid particle
+#: its counts, wall terms, bound and the super-step's seven scratch rows (3D)
+RKL2_BYTES_PER_ENTRY = 28.0
+RKL2_BYTES_PER_FLUID = 360.0
 BYTES_PER_OUTPUT = 2000.0  # one measurement record (a dict of floats) ...
 BYTES_PER_OUTPUT_BIN = 32.0  # ... and its two profiles, kept and copied into the Dataset
 #: Lengths are squared (h^2/nu in the time step, 2 nu v0/d^2 in the body force); below
@@ -82,13 +87,17 @@ STEP_DRIVERS = ("dt_factor", "body_force", "v0", "sound_speed_factor", "viscosit
 
 
 def check_steps(params: dict[str, Any], p: dict[str, Any], dt_max: float,
-                steps_of: Callable[[dict], float] | None = None) -> float:
+                steps_of: Callable[[dict], float] | None = None,
+                steps: float | None = None) -> float:
     """The step count in floating point (inf if the step underflows); refuse it if it
     exceeds ``max_steps``. ``params`` are the given ones; the refusal names the one
     whose default would cut the count most (``steps_of(params)``: the count of other
-    parameters), else the first given of the spacing's and the step's parameters."""
+    parameters), else the first given of the spacing's and the step's parameters.
+    ``steps``: the count where the step varies (rkl2's schedule, sph.viscous), else
+    t_end / dt_max."""
     t_end, limit = p["t_end"], p["max_steps"]
-    steps = step_count(p, dt_max)
+    if steps is None:
+        steps = step_count(p, dt_max)
     outputs = math.floor(t_end / p["output_interval"] * (1 + 1e-12))
     if outputs > limit:
         raise ParameterError("output_interval", p["output_interval"],
@@ -138,7 +147,11 @@ def memory_bytes(info: dict[str, Any]) -> float:
     entries = float(info["fluid_particles"]) * neighbours_per_particle(info)
     bins = p["profile_bins"] or info["particles_across"]
     outputs = float(info["output_times"])
-    return (BASE_BYTES + BYTES_PER_PARTICLE * particles + BYTES_PER_ENTRY * entries
+    operator = 0.0
+    if info.get("viscous_integrator_applied") == "rkl2":
+        operator = (RKL2_BYTES_PER_ENTRY * entries
+                    + RKL2_BYTES_PER_FLUID * float(info["fluid_particles"]))
+    return (BASE_BYTES + BYTES_PER_PARTICLE * particles + BYTES_PER_ENTRY * entries + operator
             + outputs * (BYTES_PER_OUTPUT + BYTES_PER_OUTPUT_BIN * bins))
 
 
@@ -153,9 +166,37 @@ def neighbours_per_particle(info: dict[str, Any]) -> float:
 PAIRS_PER_SECOND = 1e8
 
 
+def passes_per_step(info: dict[str, Any]) -> float:
+    """Force passes per step, in units of the explicit step's (summation density, walls
+    and the acceleration pass): 1 for the explicit step; for rkl2 (sph.viscous) its force
+    pass, a second one for a continuity density, and two half super-steps of
+    ``stages_estimate`` stages at STAGE_PASS_COST each (a sparse product over the pairs
+    inside the support, not a force pass)."""
+    if info.get("viscous_integrator_applied", "explicit") != "rkl2":
+        return 1.0
+    from .viscous import STAGE_PASS_COST
+
+    extra = 1.0 if info.get("density_method") == "continuity" else 0.0
+    return 1.0 + extra + 2.0 * info["stages_estimate"] * STAGE_PASS_COST
+
+
+def pair_passes(info: dict[str, Any]) -> float:
+    """Estimated force passes of the run (steps x passes_per_step)."""
+    return float(info["steps"]) * float(info.get("pair_passes_per_step", 1.0))
+
+
+def passes_taken(system) -> float:
+    """The force passes a finished run took, counted as passes_per_step counts them."""
+    from .viscous import STAGE_PASS_COST
+
+    calls = system.calls
+    return float(calls["accelerations"] + calls["pressure_pass"]
+                 + STAGE_PASS_COST * calls["viscous_stages"])
+
+
 def cpu_hours(info: dict[str, Any]) -> float:
     """Estimated single-thread time of the run, hours."""
-    return float(info["estimated_pair_interactions"]) * float(info["steps"]) / PAIRS_PER_SECOND / 3600
+    return float(info["estimated_pair_interactions"]) * pair_passes(info) / PAIRS_PER_SECOND / 3600
 
 
 def check_work(info: dict[str, Any]) -> dict[str, Any]:
@@ -172,7 +213,9 @@ def check_work(info: dict[str, Any]) -> dict[str, Any]:
                          f"a case that finishes within max_cpu_hours = {p['max_cpu_hours']:g} "
                          f"CPU hours: this one needs ~{hours:.3g} ({info['fluid_particles']:.3g} "
                          f"fluid particles x {info['estimated_pair_interactions'] / max(info['fluid_particles'], 1):.0f} "
-                         f"neighbours x {info['steps']:.3g} steps at {PAIRS_PER_SECOND:.0e} pair "
+                         f"neighbours x {info['steps']:.3g} steps x "
+                         f"{info.get('pair_passes_per_step', 1.0):.3g} passes at "
+                         f"{PAIRS_PER_SECOND:.0e} pair "
                          f"interactions per second). The work is driven by {SIZE_PARAMETERS} "
                          f"and {STEP_PARAMETERS}; divide the particle count or the steps by "
                          f"{hours / p['max_cpu_hours']:.3g}, or raise max_cpu_hours")
@@ -236,6 +279,8 @@ def check_memory(info: dict[str, Any], max_memory_mb: float | None = None) -> di
         return info
     k = neighbours_per_particle(info)
     per_particle = BYTES_PER_PARTICLE + BYTES_PER_ENTRY * k
+    if info.get("viscous_integrator_applied") == "rkl2":
+        per_particle += RKL2_BYTES_PER_ENTRY * k + RKL2_BYTES_PER_FLUID
     fit = max(0.0, (limit - BASE_BYTES) / per_particle)
     fits = (f"at most ~{fit:.3g} particles fit in {limit / 1e6:.0f} MB at ~{k:.0f} neighbours "
             "each" if fit >= 100 else f"at ~{k:.3g} neighbours per particle no useful case fits "

@@ -38,7 +38,7 @@ def measure(system, scene, t: float) -> dict:
     if scene.extra_measures is not None:
         record.update(scene.extra_measures(pos, vel, mass, t))
     if scene.rate_measures is not None:  # from the accelerations of the step's force pass
-        record.update(scene.rate_measures(pos, vel, mass, system.acc[:n], t))
+        record.update(scene.rate_measures(pos, vel, mass, system.acceleration(), t))
     return record
 
 

@@ -22,10 +22,10 @@ from typing import Callable
 
 import numpy as np
 
-from . import budget, equations, io, kernels, measure, regularisation, scenes, scheme
+from . import budget, equations, io, kernels, measure, regularisation, scenes, scheme, viscous
 from .equations import density_from_pressure
-from .integrator import System, stable_time_step
-from .params import ParameterWarning, parameter_hash, validate
+from .integrator import REFERENCE_WALL_LAYERS, STEPS_PER_PERIOD, System, stable_time_step
+from .params import ParameterError, ParameterWarning, parameter_hash, validate
 
 Progress = Callable[[float, float, int, int], None]  # (simulated t, t_end, step, steps)
 
@@ -36,26 +36,34 @@ def plan(params: dict) -> dict:
     budget.check_lengths(p)
     g = scenes.geometry(p)
     kernel = kernels.get(p["kernel"])
-    dt_max, dt_factor, acoustic_dt_factor, c0 = _time_step(p, g, kernel)
+    dt_max, dt_factor, acoustic_dt_factor, c0, split = _time_step(p, g, kernel)
     v_ref = g["reference_speed"]
     # refuses before the counts below overflow, naming the parameter that drives them
-    budget.check_steps(params or {}, p, dt_max, steps_of=_step_count)
+    schedule = split["schedule"]
+    steps = schedule.steps_to(p["t_end"]) if schedule else None
+    budget.check_steps(params or {}, p, dt_max, steps_of=_step_count, steps=steps)
     outputs = int(math.floor(p["t_end"] / p["output_interval"] * (1 + 1e-12)))
     fluid = g["fluid_particles"]
     reynolds = v_ref * p["diameter"] / p["viscosity"]
     info = dict(**scheme.resolve(p, g, kernel, dt_max), params=p,
                 **g, c0=c0, dt_factor=dt_factor, acoustic_dt_factor=acoustic_dt_factor,
-                dt=dt_max, output_times=outputs, steps=int(budget.step_count(p, dt_max)),
+                dt=dt_max, output_times=outputs,
+                steps=int(steps if schedule else budget.step_count(p, dt_max)), schedule=schedule,
                 reynolds=reynolds, kernel_source=kernel.source,
-                estimated_pair_interactions=int(fluid * g["neighbours_estimate"]))
+                estimated_pair_interactions=int(fluid * g["neighbours_estimate"]),
+                viscous_integrator_applied=split["viscous_integrator_applied"],
+                explicit_dt=split["explicit_dt"], accuracy_dt=split["accuracy_dt"],
+                stages_estimate=split["stages_estimate"])
+    info["pair_passes_per_step"] = budget.passes_per_step(info)
     info["memory_bytes"] = budget.memory_bytes(info)
     info["estimated_cpu_hours"] = budget.cpu_hours(info)
     info.update(_warnings(p, v_ref / c0))
     return info
 
 
-def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple[float, float, float, float]:
-    """(stable time step, dt_factor, acoustic dt_factor, c0) of the case."""
+def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple:
+    """(time step, dt_factor, acoustic dt_factor, c0, the viscous integrator's choice) of
+    the case: the stable explicit step, or rkl2's (_viscous_step)."""
     force = max(abs(f) for f in g.get("peak_body_force", g["body_force"]))  # over a period
     c0 = p["sound_speed_factor"] * g["reference_speed"]
     if p["dt_factor"] is None:
@@ -66,7 +74,47 @@ def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple[float, float, 
     dt_max = stable_time_step(g["h"], c0, g["reference_speed"], force, p["viscosity"],
                               dt_factor, g["wall_layers"], acoustic_dt_factor,
                               g.get("shortest_driving_period"))
-    return dt_max, dt_factor, acoustic_dt_factor, c0
+    split = _viscous_step(p, g, dt_max, dt_factor, acoustic_dt_factor, c0,
+                          kernel.default_dt_factor(g["dim"]), force)
+    return split["dt"], dt_factor, acoustic_dt_factor, c0, split
+
+
+def _viscous_step(p: dict, g: dict, explicit_dt: float, dt_factor: float,
+                  acoustic_dt_factor: float, c0: float, kernel_dt_factor: float,
+                  force: float) -> dict:
+    """The viscous integrator the case resolves to and its step (sph.viscous): the
+    explicit step, or the accuracy step within the acoustic, body-force and driving-period
+    limits of stable_time_step."""
+    h, nu, v = g["h"], p["viscosity"], g["reference_speed"]
+    limits = [acoustic_dt_factor * 0.25 * h / (c0 + v)]
+    if force != 0.0:
+        limits.append(dt_factor * 0.25 * math.sqrt(h / force))
+    if g.get("shortest_driving_period") is not None:
+        limits.append(dt_factor * g["shortest_driving_period"] / STEPS_PER_PERIOD)
+    decay = getattr(scenes.module(p["scene"]), "VISCOUS_DECAY", viscous.CHANNEL_DECAY)
+    accuracy = viscous.accuracy_time_step(g["dx"], nu, p["diameter"], decay, p["dt_accuracy"])
+    # the explicit viscous step at the kernel's default dt_factor, for the stage estimate
+    limit = (kernel_dt_factor * 0.125 * h * h / nu
+             / max(1.0, g["wall_layers"] / REFERENCE_WALL_LAYERS))
+    split_dt = min(limits + [accuracy, viscous.stage_limited_step(limit)])
+    affine = g["wall_particles"] == 0 or p["wall_velocity"] != "adami"
+    if p["viscous_integrator"] == "rkl2" and not affine:
+        raise ParameterError("viscous_integrator", "rkl2", "explicit or auto with "
+                             "wall_velocity adami (its mirror velocity is not affine in the "
+                             "fluid particle's own velocity; quadratic and morris are)")
+    if g.get("accelerating_walls"):  # rkl2's wall source sees the body force, not F - a_w
+        affine = False
+        if p["viscous_integrator"] == "rkl2":
+            raise ParameterError("viscous_integrator", "rkl2", "explicit or auto for walls "
+                                 "that accelerate (womersley in scene couette): rkl2's wall "
+                                 "model does not take the walls' acceleration")
+    chosen = viscous.choose(p["viscous_integrator"], explicit_dt, split_dt, affine)
+    stages = viscous.planned_stages(split_dt, limit) if chosen == "rkl2" else 0
+    schedule = (viscous.Schedule(min(explicit_dt, split_dt), split_dt,
+                                 viscous.RAMP * p["dt_accuracy"]) if chosen == "rkl2" else None)
+    return dict(viscous_integrator_applied=chosen, explicit_dt=explicit_dt,
+                accuracy_dt=accuracy, dt=split_dt if chosen == "rkl2" else explicit_dt,
+                stages_estimate=stages, schedule=schedule)
 
 
 def _step_count(params: dict) -> float:
@@ -75,7 +123,10 @@ def _step_count(params: dict) -> float:
     p = validate(params)
     budget.check_lengths(p)
     g = scenes.geometry(p)
-    return budget.step_count(p, _time_step(p, g, kernels.get(p["kernel"]))[0])
+    dt, _, _, _, split = _time_step(p, g, kernels.get(p["kernel"]))
+    if split["schedule"] is not None:
+        return split["schedule"].steps_to(p["t_end"])
+    return budget.step_count(p, dt)
 
 
 #: reference speed / c0 above which the flow is not weakly compressible (density
@@ -116,7 +167,8 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         rho[:n_fluid] = [density_from_pressure(x, p["density"], info["c0"], p["gamma"], tait)
                          for x in scene.initial_pressure]
     h = scene.sizes["h"]
-    system = System(
+    split = info.get("viscous_integrator_applied") == "rkl2"
+    system = (viscous.SplitSystem if split else System)(
         pos=np.ascontiguousarray(pos), vel=vel, rho=rho,
         mass=np.concatenate([scene.fluid_mass, scene.wall_mass]).astype(np.float64),
         wall_normal=np.ascontiguousarray(scene.wall_normal, dtype=np.float64),
@@ -217,35 +269,45 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
     # first step that reaches its time and records that step's exact time (the exact
     # solution is measured there too), so a run to t1 is, bit for bit, the start of a run
     # to t2 > t1, and writing more often changes what is written, not the trajectory.
-    dt, steps = info["dt"], info["steps"]
+    # (rkl2: the step follows its schedule, sph.viscous.Schedule, the same way: a function
+    # of the simulated time alone)
+    dt, steps, schedule = info["dt"], info["steps"], info["schedule"]
     records, snapshots = [], []
     status, reason, failed_at, failed_step = "completed", "", math.nan, -1
-    step = 0
+    step, now = 0, 0.0
+    t_end = steps * dt if schedule is None else p["t_end"]
     for k in range(1, info["output_times"] + 1):
         nominal = k * p["output_interval"]
-        while step * dt < nominal * (1 - 1e-12):
-            system.step(dt)
-            step += 1
+        while now < nominal * (1 - 1e-12):
+            if schedule is None:
+                system.step(dt)
+                step += 1
+                now = step * dt
+            else:
+                size = schedule.step(now)
+                system.step(size)
+                step += 1
+                now += size
             problem = _divergence(system, scene, p, info)
             if problem:
-                status, reason, failed_at, failed_step = "diverged", problem, step * dt, step
+                status, reason, failed_at, failed_step = "diverged", problem, now, step
                 break
             if progress is not None:
-                progress(step * dt, steps * dt, step, steps)
+                progress(now, t_end, step, steps)
         if status == "diverged":
             break
-        record = measure.measure(system, scene, step * dt)
-        record.update(time=nominal, simulated_time=step * dt)
+        record = measure.measure(system, scene, now)
+        record.update(time=nominal, simulated_time=now)
         records.append(record)
         # first and latest output; the latest is the last one reached if the run diverges
         if snapshots:
-            snapshots[1:] = [_snapshot(system, step * dt)]
+            snapshots[1:] = [_snapshot(system, now)]
         else:
-            snapshots.append(_snapshot(system, step * dt))
+            snapshots.append(_snapshot(system, now))
     derived = {key: info[key] for key in (
         "dx", "h", "support_radius", "particles_along", "segment_length", "fluid_particles",
         "wall_particles", "dt", "c0", "reynolds", "dim", "acoustic_dt_factor", "mach_number",
-        "cpu_cores_available")}
+        "cpu_cores_available", "explicit_dt", "accuracy_dt")}
     derived.update(
         steps=step, mean_neighbours=interactions / system.n_fluid,
         pair_interactions_per_step=interactions, reference_speed=scene.reference_speed,
@@ -266,6 +328,11 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         if p["laplacian_correction"] else "none",
         smoothing_correction=system.smoothing_c,
         density_diffusion_form="antuono" if system.antuono else "molteni",
+        viscous_integrator_applied=info["viscous_integrator_applied"],
+        viscous_stages=getattr(system, "stages_taken", 0),
+        viscous_stages_per_half_step=(float(np.mean(system.superstep_stages))
+                                      if getattr(system, "superstep_stages", None) else 0.0),
+        pair_passes=budget.passes_taken(system),
         threads_used=numba.get_num_threads(), warnings=" | ".join(info["warnings"]),
         # not recorded as parameters: the scene does not use them (sph.scenes.geometry)
         unused_parameters=", ".join(info["unused_parameters"]),
@@ -327,5 +394,6 @@ def _divergence(system: System, scene: scenes.Scene, p: dict, info: dict) -> str
 
 def _snapshot(system: System, t: float) -> dict:
     n = system.n_fluid
-    return dict(time=t, position=system.pos[:n].copy(), velocity=system.vel[:n].copy(),
-                density=system.rho[:n].copy(), pressure=system.p[:n].copy())
+    ordered = system.in_input_order  # the file keeps the particles' order as built
+    return dict(time=t, position=ordered(system.pos[:n]), velocity=ordered(system.vel[:n]),
+                density=ordered(system.rho[:n]), pressure=ordered(system.p[:n]))

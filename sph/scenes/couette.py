@@ -19,6 +19,7 @@ EXACT_SOURCE = "Morris, Fox & Zhu 1997 eq. 22 (start-up Couette flow)"
 PARALLEL_FLOW = True  # the flow is parallel to the walls: a lattice stays one, its rows sliding
 PULSATILE_SOURCE = ("Stokes 1851, oscillating wall in a finite gap from rest "
                     "(sph.analytic.oscillating_couette)")
+VISCOUS_DECAY = np.pi**2  # slowest decay rate x D^2/nu (sph.viscous)
 IGNORED = {"forcing": "it has no body force: the moving wall drives it"}  # sph.scenes.geometry
 
 
@@ -32,7 +33,8 @@ def geometry(p: dict) -> dict:
     g.update(body_force=(0.0, 0.0), reference_speed=p["v0"])
     shape = pulsation.pulse(p)
     if shape is not None:  # the largest wall speed
-        g.update(pulsation.driven_geometry(p, g["body_force"], p["v0"] * shape.peak))
+        g.update(pulsation.driven_geometry(p, g["body_force"], p["v0"] * shape.peak),
+                 accelerating_walls=True)
     return g
 
 

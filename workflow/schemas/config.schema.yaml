@@ -421,6 +421,37 @@ properties:
                   maximum: 100.0
                 description: 'values to sweep: time step / the stable estimate of sph.integrator (null
                   = the kernel''s default, sph.kernels) [-]'
+              viscous_integrator:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'time integration of the viscous term: explicit = in the kick-drift-kick
+                    step, within dt <= f 0.125 h^2/nu; rkl2 = Strang-split Runge-Kutta-Legendre super-steps
+                    at the accuracy step (sph.viscous); auto = rkl2 where that step is >= 4 explicit steps,
+                    explicit elsewhere [-]'
+                  type: string
+                  enum:
+                  - auto
+                  - explicit
+                  - rkl2
+                description: 'values to sweep: time integration of the viscous term: explicit = in the
+                  kick-drift-kick step, within dt <= f 0.125 h^2/nu; rkl2 = Strang-split Runge-Kutta-Legendre
+                  super-steps at the accuracy step (sph.viscous); auto = rkl2 where that step is >= 4
+                  explicit steps, explicit elsewhere [-]'
+              dt_accuracy:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: rkl2's time step / sqrt(tau_1 dx^2/nu), tau_1 = the slowest viscous decay
+                    time of the flow (within the acoustic and body-force limits; sph.viscous) [-]
+                  type: number
+                  exclusiveMinimum: 0.0
+                  maximum: 100.0
+                description: 'values to sweep: rkl2''s time step / sqrt(tau_1 dx^2/nu), tau_1 = the slowest
+                  viscous decay time of the flow (within the acoustic and body-force limits; sph.viscous)
+                  [-]'
               particle_mass:
                 type: array
                 minItems: 1
@@ -852,6 +883,22 @@ properties:
                 type:
                 - number
                 - 'null'
+                exclusiveMinimum: 0.0
+                maximum: 100.0
+              viscous_integrator:
+                description: 'time integration of the viscous term: explicit = in the kick-drift-kick
+                  step, within dt <= f 0.125 h^2/nu; rkl2 = Strang-split Runge-Kutta-Legendre super-steps
+                  at the accuracy step (sph.viscous); auto = rkl2 where that step is >= 4 explicit steps,
+                  explicit elsewhere [-]'
+                type: string
+                enum:
+                - auto
+                - explicit
+                - rkl2
+              dt_accuracy:
+                description: rkl2's time step / sqrt(tau_1 dx^2/nu), tau_1 = the slowest viscous decay
+                  time of the flow (within the acoustic and body-force limits; sph.viscous) [-]
+                type: number
                 exclusiveMinimum: 0.0
                 maximum: 100.0
               particle_mass:
