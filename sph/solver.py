@@ -290,7 +290,10 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
 
 
 MASS_TOLERANCE = 1e-12  # |rho/rho0 - 1| after the consistent-mass iteration
-MASS_ITERATIONS = 150  # rings converge in ~100; strong disorder has no positive solution
+# rings converge in ~100; strong disorder has no positive solution, and under the
+# disordered scheme's wider kernel the fixed point stalls near 1e-4 (12 across, jitter 0.1),
+# where the exact masses would differ from the lattice's by up to 40 %
+MASS_ITERATIONS = 150
 
 
 def _consistent_masses(system: System) -> tuple[int, float]:

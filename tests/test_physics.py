@@ -54,7 +54,8 @@ def test_momentum_without_walls_grows_as_force_times_time(kernel):
                       jitter=0.1, seed=3, t_end=0.2, output_interval=0.05))
     assert ds.attrs["status"] == "completed"
     force = ds.attrs["body_force"]
-    np.testing.assert_allclose(ds.mean_velocity_x.values, force * ds.time.values, rtol=1e-10)
+    np.testing.assert_allclose(ds.mean_velocity_x.values, force * ds.simulated_time.values,
+                               rtol=1e-10)
 
 
 def test_large_time_step_diverges_cleanly():
