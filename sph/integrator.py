@@ -269,6 +269,7 @@ class System:
         """Density (summation), pressure, wall extrapolation and accelerations at the current
         positions and the force velocity ``vforce``."""
         particles, pairs, smoothing, eos = self.particles(), self.pairs(), self.smoothing(), self.eos()
+        self.calls["force_pass"] += 1
         if self.summation:
             equations.summation_density(particles, pairs, smoothing, eos)
             self.calls["summation_density"] += 1

@@ -694,6 +694,7 @@ class SplitSystem(System):
         """Density (summation), pressure, wall extrapolation, A's acceleration and V
         assembled, at the current positions."""
         particles, eos = self.particles(), self.eos()
+        self.calls["force_pass"] += 1
         if self.summation:
             equations.summation_density(particles, self.pairs(), self.smoothing(), eos)
             self.calls["summation_density"] += 1
@@ -715,14 +716,26 @@ class SplitSystem(System):
                       self._buffers[2], out)
         return out
 
-    def superstep(self, tau: float):
-        """V(tau): RKL2 with the stages its operator's bound needs, at fixed positions."""
+    def kick_force(self, start: float, tau: float) -> np.ndarray:
+        """The body force a kick over [start, start + tau] holds: the steady force, or a
+        time-dependent driving's mean over the kick by Simpson's rule (held at one end, the
+        trapezoid's amplitude error (omega dt)^2 / 12 was 0.19 % at the period limit's
+        43 steps a period: channel, alpha 4, 20 across)."""
+        if self.driving is None:
+            return np.asarray(self.force, dtype=np.float64)
+        ends = [np.asarray(self.driving(t)[0], dtype=np.float64)
+                for t in (start, start + 0.5 * tau, start + tau)]
+        return (ends[0] + 4.0 * ends[1] + ends[2]) / 6.0
+
+    def superstep(self, tau: float, start: float):
+        """V(tau) from time ``start``: RKL2 with the stages its operator's bound needs, at
+        fixed positions."""
         s = stages_for(self.spectral_bound * tau)
         mu, nu, mut, gt = rkl2_coefficients(s)
         y0, rate0, f, base, ring = self._buffers
         smooth = self.smoothing_c / self.nu if self.smoothing_c > 0.0 else 0.0
         rkl2_superstep(self.vel, self.n_fluid, self.nlist.offsets, self.operator,
-                       np.asarray(self.force, dtype=np.float64), self.acc, tau, mu, nu, mut, gt,
+                       self.kick_force(start, tau), self.acc, tau, mu, nu, mut, gt,
                        smooth, y0, rate0, ring, f, base)
         self.stages_taken += s
         self.superstep_stages.append(s)
@@ -734,11 +747,10 @@ class SplitSystem(System):
         exactly, whatever dt), the drift moves the particles at the half-step velocity
         (and a continuity density by the trapezoid of its rate at both ends, at that
         velocity); shifting between the drift and the force pass, as in System.step.
-        Time advances in the drift: a time-dependent driving is set for t_{n+1} before the
-        force pass, so the first kick holds the force of t_n and the second that of
-        t_{n+1}, a symmetric split of (v, x, t), second order."""
+        A time-dependent driving: each kick holds its body force's mean over the kick
+        (kick_force); the force pass sees the driving of t_{n+1} (set before it)."""
         n = self.n_fluid
-        self.superstep(0.5 * dt)
+        self.superstep(0.5 * dt, self.time)
         self.vforce[:n] = self.vel[:n]
         if not self.summation:  # D(x_n, v_{n+1/2})
             self._pressure_pass(assemble=False, hand_on=False)
@@ -760,4 +772,4 @@ class SplitSystem(System):
         if not self.summation:
             self.rho[:n] = rho_n + 0.5 * dt * (self.drho_previous + self.drho[:n])
             equations.equation_of_state(self.particles(), self.eos())
-        self.superstep(0.5 * dt)
+        self.superstep(0.5 * dt, self.time - 0.5 * dt)

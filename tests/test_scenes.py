@@ -46,7 +46,8 @@ def test_scenes_build_only_what_they_need(scene, dim, walls):
         system.step(info["dt"])
     # a scene without walls runs no wall loop; one with walls runs it every force pass
     wall_passes = system.calls["extrapolate_walls"]
-    assert wall_passes == (system.calls["accelerations"] if walls else 0)
+    assert wall_passes == (system.calls["force_pass"] if walls else 0)
+    assert system.calls["force_pass"] >= 4  # the start's and one per step
     if walls:
         normal = built.wall_normal
         np.testing.assert_allclose(np.linalg.norm(normal, axis=1), 1.0)
