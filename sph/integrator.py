@@ -104,7 +104,6 @@ class System:
     # wall_velocity hold for all t), applied by drive() before each force pass
     driving: Callable | None = None
     time: float = 0.0  # simulated time of the state, s
-    reorder: bool = False  # renumber the particles along a Morton curve at each neighbour build
     nlist: neighbours.NeighbourList | None = None
     rebuilds: int = 0
     steps_taken: int = 0
@@ -154,7 +153,6 @@ class System:
         self.shift_velocity = np.zeros((fluid if shifting else 1, dim))
         self.shift_du = np.zeros_like(self.shift_velocity)
         self.shift_drho = np.zeros(len(self.shift_velocity))
-        self.label = np.arange(n)  # the particle (index as built) in each slot (see permute)
         # a driven wall's surface velocity is wall_velocity at factor 1 times the driving's
         # factor; its acceleration enters the quadratic wall model (None: walls do not accelerate)
         self.wall_acceleration = None
@@ -190,54 +188,10 @@ class System:
         return self.pos.shape[1]
 
     def update_neighbours(self):
-        """Build the Verlet list (kick_drift tells when particles moved half the skin),
-        after renumbering the particles along a Morton curve if ``reorder``."""
-        if self.reorder:
-            self.permute(neighbours.morton_order(self.pos, self.n_fluid, self.h))
+        """Build the Verlet list (kick_drift tells when particles moved half the skin)."""
         self.nlist = neighbours.build(self.pos, self.n_fluid, self.support * self.h + self.skin,
                                       self.periods, sort=not self.disordered)
         self.rebuilds += 1
-
-    def permute(self, order: np.ndarray):
-        """Renumber the particles: slot i takes particle order[i] (a permutation of the fluid
-        slots followed by one of the wall slots). Every per-particle array moves: each
-        array attribute with a row per particle (wall_* ones: per wall particle; rows per
-        fluid particle: the fluid's), the histories of the Extrapolated quantities, and
-        ``label``, which keeps each slot's particle as built (``in_input_order``). Arrays
-        are permuted in place, so views of them (Extrapolated targets) stay valid; the
-        neighbour list must be rebuilt after."""
-        n, fluid = self.n_total, self.n_fluid
-        order = np.asarray(order, dtype=np.int64)
-        if np.array_equal(order, np.arange(n)):
-            return
-        orders = {n: order, fluid: order[:fluid]}
-        walls = order[fluid:] - fluid
-        done = []
-
-        def move(array, perm):
-            if any(np.may_share_memory(array, other) for other in done):
-                return  # a view of an array already moved
-            array[...] = array[perm]
-            done.append(array)
-
-        for name, value in vars(self).items():
-            if not isinstance(value, np.ndarray) or value.ndim == 0:
-                continue
-            if name.startswith("wall_"):
-                if len(value) == n - fluid:
-                    move(value, walls)
-            elif len(value) in orders:
-                move(value, orders[len(value)])
-        for quantity in self.lagged.values():
-            for array in (quantity.latest, quantity.previous):
-                if array is not None and len(array) == fluid:
-                    move(array, orders[fluid])
-
-    def in_input_order(self, array: np.ndarray) -> np.ndarray:
-        """A fluid array (a row per fluid slot) in the particles' order as built."""
-        out = np.empty_like(array)
-        out[self.label[: self.n_fluid]] = array
-        return out
 
     def _common(self):
         return (self.kcode, self.h, self.sigma, self.support, self.periods)

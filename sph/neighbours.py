@@ -61,24 +61,6 @@ def build(position: np.ndarray, n_fluid: int, radius: float, periods,
     return NeighbourList(offsets, neighbours, radius, position.copy())
 
 
-def morton_order(position: np.ndarray, n_fluid: int, cell: float) -> np.ndarray:
-    """slot -> particle: the fluid particles, then the walls, each in the order of a
-    Z-order (Morton) curve through cells of size ``cell`` (ties in their given order), so
-    that particles near in space are near in memory: a pair loop's neighbours then share
-    cache lines. Depends on the positions only."""
-    dim = position.shape[1]
-    bits = 63 // dim
-    grid = np.floor((position - position.min(axis=0)) / cell).astype(np.int64)
-    grid = np.clip(grid, 0, (1 << bits) - 1)
-    code = np.zeros(len(position), dtype=np.int64)
-    for bit in range(bits):
-        for axis in range(dim):
-            code |= ((grid[:, axis] >> bit) & 1) << (bit * dim + axis)
-    fluid = np.argsort(code[:n_fluid], kind="stable")
-    walls = n_fluid + np.argsort(code[n_fluid:], kind="stable")
-    return np.concatenate([fluid, walls]).astype(np.int64)
-
-
 def _cell_grid(position, radius, periods):
     """Linear cell index of each particle and the grid shape: cells at least ``radius``
     wide, a whole number of them along a periodic axis."""

@@ -397,6 +397,5 @@ def _divergence(system: System, scene: scenes.Scene, p: dict, info: dict) -> str
 
 def _snapshot(system: System, t: float) -> dict:
     n = system.n_fluid
-    ordered = system.in_input_order  # the file keeps the particles' order as built
-    return dict(time=t, position=ordered(system.pos[:n]), velocity=ordered(system.vel[:n]),
-                density=ordered(system.rho[:n]), pressure=ordered(system.p[:n]))
+    return dict(time=t, position=system.pos[:n].copy(), velocity=system.vel[:n].copy(),
+                density=system.rho[:n].copy(), pressure=system.p[:n].copy())
