@@ -5,7 +5,8 @@ channel (``poiseuille``): quintic, 80 particles across, a segment one diameter l
 Times whole kick-drift-kick steps of the explicit integrator (neighbour upkeep included)
 after a warm-up that compiles and fills caches; each figure is the median of ``repeats``
 runs. ``peer`` (``python -m sph bench --peer``) times whole runs beside PySPH's stock
-example instead.
+example instead; ``time_to_error`` (``--time-to-error``) whole runs of issue #19's cases
+with the explicit viscous step and with the default (auto).
 """
 from __future__ import annotations
 
@@ -92,3 +93,44 @@ def peer(threads: int = 1, integrator: str = "auto", repeats: int = 3) -> list[d
                      "peer_seconds": peer_seconds, "peer_error_l2": peer_error,
                      "speedup": peer_seconds / seconds, "error_ratio": error / peer_error})
     return rows
+
+
+#: whole runs where the explicit viscous limit binds: (label, case)
+TIME_TO_ERROR = (
+    ("channel, quintic, 80 across, shortest segment, to nu t/D^2 = 0.5",
+     dict(kernel="quintic", particles_across=80, length_ratio=0, t_end=0.5,
+          output_interval=0.05)),
+    ("pipe, quintic, 40 across, shortest segment, to nu t/R^2 = 2",
+     dict(scene="pipe", kernel="quintic", particles_across=40, length_ratio=0, t_end=0.5,
+          output_interval=0.05)),
+)
+
+
+def time_to_error(threads: int = 1, repeats: int = 3):
+    """Yield, per TIME_TO_ERROR case, the median wall time of ``repeats`` whole runs (after
+    a short warm-up run each) and the final error_l2 with viscous_integrator explicit and
+    auto, the two alternating so that a change of machine load hits both."""
+    import numba
+
+    from .solver import run
+
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    for label, case in TIME_TO_ERROR:
+        times = {"explicit": [], "auto": []}
+        result = {}
+        for integrator in times:
+            run(dict(case, t_end=case["output_interval"], threads=threads,
+                     viscous_integrator=integrator))
+        for _ in range(repeats):
+            for integrator in times:
+                began = time.perf_counter()
+                ds = run(dict(case, threads=threads, viscous_integrator=integrator))
+                times[integrator].append(time.perf_counter() - began)
+                result[integrator] = ds
+        row = {"case": label}
+        for integrator, ds in result.items():
+            row[integrator] = {"seconds": statistics.median(times[integrator]),
+                               "steps": int(ds.attrs["steps"]),
+                               "applied": ds.attrs["viscous_integrator_applied"],
+                               "error_l2": float(ds.error_l2.values[-1])}
+        yield row

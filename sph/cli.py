@@ -184,8 +184,19 @@ def command_schema(args) -> int:
 
 
 def command_bench(args) -> int:
-    from .bench import PEER, benchmark, peer
+    from .bench import PEER, benchmark, peer, time_to_error
 
+    if args.time_to_error:
+        print(f"whole runs, {args.threads} thread(s), median of {args.repeats}, explicit "
+              "against the default viscous integrator:")
+        for row in time_to_error(threads=args.threads, repeats=args.repeats):
+            explicit, auto = row["explicit"], row["auto"]
+            print(f"  {row['case']}: explicit {explicit['seconds']:.3g} s "
+                  f"({explicit['steps']} steps, error_l2 {explicit['error_l2']:.4g}) | auto = "
+                  f"{auto['applied']} {auto['seconds']:.3g} s ({auto['steps']} steps, error_l2 "
+                  f"{auto['error_l2']:.4g}) | {explicit['seconds'] / auto['seconds']:.3g}x less "
+                  f"time, error x {auto['error_l2'] / explicit['error_l2']:.4f}", flush=True)
+        return 0
     if args.peer:
         print(f"channel (quintic, 0.4 D long) from rest to nu t/d^2 = 2, {args.threads} "
               f"thread(s), median of {args.repeats} whole runs, beside {PEER}:")
@@ -239,6 +250,9 @@ def main(argv=None) -> int:
                               help="reference case of this scene (default poiseuille)")
     bench_parser.add_argument("--peer", action="store_true", help="whole channel runs at 30 "
                               "and 60 across beside PySPH's stock poiseuille example")
+    bench_parser.add_argument("--time-to-error", action="store_true", help="whole runs of "
+                              "the channel (80 across) and pipe (40 across) with the explicit "
+                              "viscous step and the default")
     bench_parser.add_argument("--integrator", default="auto", choices=("auto", "explicit", "rkl2"),
                               help="viscous_integrator of the --peer runs (default auto)")
     bench_parser.set_defaults(handler=command_bench)
