@@ -39,10 +39,13 @@ from numba import njit, prange
 
 from .kernels import QUINTIC_BRANCH_FREE, shape, shape_derivative
 
-# Pair loops may reassociate and use reciprocals; NaN and infinity keep their IEEE
-# meaning so the health check still sees a blow-up. Same binary and inputs give the
-# same bits.
-PAIR_MATH = {"nsz", "arcp", "contract", "reassoc"}
+# Pair loops may use reciprocals and fused multiply-adds; NaN and infinity keep their
+# IEEE meaning so the health check still sees a blow-up. No "reassoc": with it, a loop
+# numba compiled in-process and the same loop loaded from its cache gave results that
+# differed at round-off (1e-22 in the accelerations of a thesis case), so the first run
+# on a machine was not bit-identical to later ones (tests/test_reproducibility.py); the
+# bench showed no cost within its noise.
+PAIR_MATH = {"nsz", "arcp", "contract"}
 
 
 @njit(cache=True, inline="always")

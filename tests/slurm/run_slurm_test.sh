@@ -124,17 +124,6 @@ copy_workflow "$wf"
 run_timeout=${SPH_SLURM_RUN_TIMEOUT:-300}
 config=(--configfile tests/slurm/tiny_config.yaml --replace-workflow-config)
 
-# Warm numba's cache first, with the tiny cases themselves, so that the local and the Slurm
-# run both load the compiled loops: code that numba compiles in-process and the same code
-# loaded from its cache differ at round-off (1e-17 in velocities, measured), so a run that
-# compiled would not be bit-identical to one that did not.
-say "warming numba's cache with the tiny cases"
-for kernel in quintic gaussian; do
-    (cd "$wf" && "$py" -m sph run --quiet --out "$work/warm-$kernel.nc" --set kernel=$kernel \
-        particles=100 t_end=0.05 output_interval=0.01 length_ratio=3 threads=1) \
-        || fail "warm-up run ($kernel) failed"
-done
-
 # ------------------------------------------------------------------ local reference run
 say "local run of the tiny study ($snakefile)"
 guarded "$work/local.log" "$wf" "$py" -m snakemake -s "$snakefile" --cores 2 "${config[@]}" \
