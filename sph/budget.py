@@ -143,14 +143,15 @@ def _step_driver(params, steps, steps_of) -> tuple[str, float] | None:
 def memory_bytes(info: dict[str, Any]) -> float:
     """Estimated peak resident memory of the run (bytes), from ``sph.plan``'s numbers."""
     p = info["params"]
-    particles = float(info["fluid_particles"]) + float(info["wall_particles"])
-    entries = float(info["fluid_particles"]) * neighbours_per_particle(info)
+    # open ends: the count may grow to the capacity (sph.open_ends), every array with it
+    fluid = float(info.get("open_capacity", info["fluid_particles"]))
+    particles = fluid + float(info["wall_particles"])
+    entries = fluid * neighbours_per_particle(info)
     bins = p["profile_bins"] or info["particles_across"]
     outputs = float(info["output_times"])
     operator = 0.0
     if info.get("viscous_integrator_applied") == "rkl2":
-        operator = (RKL2_BYTES_PER_ENTRY * entries
-                    + RKL2_BYTES_PER_FLUID * float(info["fluid_particles"]))
+        operator = (RKL2_BYTES_PER_ENTRY * entries + RKL2_BYTES_PER_FLUID * fluid)
     return (BASE_BYTES + BYTES_PER_PARTICLE * particles + BYTES_PER_ENTRY * entries + operator
             + outputs * (BYTES_PER_OUTPUT + BYTES_PER_OUTPUT_BIN * bins))
 

@@ -1,8 +1,9 @@
 """Particles of a case file as VTK files for ParaView: ``python -m sph export CASE.nc --vtu DIR``.
 
 Each particle snapshot becomes ``particles_NNNN.vtu`` (points in 3D, z = 0 for planar cases,
-one "vertex" cell per particle, point data velocity (3-vector), density, pressure); the wall
-particles go to ``walls.vtu``; ``particles.pvd`` lists the snapshots with their times so
+one "vertex" cell per particle, point data velocity (3-vector), density, pressure, and in a
+case with open ends the particle kind, whose count changes: each file holds the particles of
+its snapshot, not the padding); the wall particles go to ``walls.vtu``; ``particles.pvd`` lists the snapshots with their times so
 ParaView opens them as one time series.
 """
 from __future__ import annotations
@@ -74,8 +75,14 @@ def export_vtu(case, directory) -> list[Path]:
         data = {"velocity": velocity}
         data.update({name: np.asarray(ds[name].values[index], dtype=float)
                      for name in ("density", "pressure") if name in ds})
+        points = _points(ds, "position", index)
+        present = np.isfinite(points).all(axis=1)  # open ends: the snapshot's own particles
+        if "particle_kind" in ds:
+            data["kind"] = ds["particle_kind"].values[index].astype(np.int32)
+            present &= data["kind"] >= 0
+        data = {name: values[present] for name, values in data.items()}
         path = directory / f"particles_{index:04d}.vtu"
-        meshio.write(path, _vertex_mesh(_points(ds, "position", index), data))
+        meshio.write(path, _vertex_mesh(points[present], data))
         written.append(path)
         entries.append((time, path.name))
     if "wall_position_x" in ds:

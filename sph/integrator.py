@@ -103,6 +103,10 @@ class System:
     # time-dependent driving (sph.scenes.Scene.driving; None = steady: force and
     # wall_velocity hold for all t), applied by drive() before each force pass
     driving: Callable | None = None
+    # open ends (sph.open_ends.OpenEnds; None = none): the buffers' pressure after each
+    # density pass, their state held in a shift; the fluid count then changes
+    open_ends: object | None = None
+    pressure_gradient_scale: float = 1.0  # 1 / M of the pressure gradient (sph.scheme)
     time: float = 0.0  # simulated time of the state, s
     nlist: neighbours.NeighbourList | None = None
     rebuilds: int = 0
@@ -213,7 +217,7 @@ class System:
 
     def eos(self) -> equations.EquationOfState:
         return equations.EquationOfState(self.rho0, self.c0, self.gamma, self.tait,
-                                         self.p_background)
+                                         self.p_background, self.pressure_gradient_scale)
 
     def model(self) -> equations.Model:
         return equations.Model(self.nu, self.eta2, self.force, self.alpha, self.c0,
@@ -229,6 +233,8 @@ class System:
             self.calls["summation_density"] += 1
         else:
             equations.equation_of_state(particles, eos)
+        if self.open_ends is not None:
+            self.open_ends.impose_pressure(self)
         walls = self.walls()
         if self.n_total > self.n_fluid:
             equations.extrapolate_walls(particles, pairs, walls, smoothing, eos, self.force)
@@ -309,6 +315,8 @@ class System:
                                       self.periods, self.shift_sums, self.shift_diffusivity,
                                       0.05 * self.dx / dt, dt, self.shift_velocity,
                                       self.shift_du, self.shift_drho)
+        if self.open_ends is not None:
+            self.open_ends.hold_shift(self.shift_velocity, self.shift_du, self.shift_drho)
         self.vel[:n] += dt * self.shift_du
         self.vforce[:n] += dt * self.shift_du
         if not self.summation:
@@ -318,6 +326,42 @@ class System:
         self.calls["shift"] += 1
         if moved >= 0.5 * self.skin:
             self.update_neighbours()
+
+    def renumber_fluid(self, index: np.ndarray) -> None:
+        """The fluid particles become those at ``index`` of the current ones (each kept,
+        dropped or repeated: a repeat, a created particle, starts as a copy of its source);
+        the walls stay. For open ends (sph.open_ends), whose fluid count changes. The lagged
+        quantities keep their history per particle (a created particle's is its source's);
+        the neighbour list is rebuilt."""
+        n = self.n_fluid
+        index = np.asarray(index, dtype=np.int64)
+        full = np.concatenate([index, np.arange(n, self.n_total)])
+        for name in ("pos", "vel", "vforce", "rho", "mass", "acc", "p", "drho", "correction",
+                     "inv_rho", "p_over_rho2"):
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[full]))
+        rows = {"moment": True, "tensor": self.tensor_corrected,
+                "viscous": self.smoothing_c > 0.0, "grad_rho": self.antuono}
+        shifting = self.shift_diffusivity > 0.0
+        rows.update(dict.fromkeys(("shift_sums", "shift_velocity", "shift_du", "shift_drho"),
+                                  shifting))
+        for name, per_particle in rows.items():
+            if per_particle:
+                setattr(self, name, np.ascontiguousarray(getattr(self, name)[index]))
+        if self.drho_previous is not None:
+            self.drho_previous = self.drho_previous[index]
+        self.n_fluid = len(index)
+        targets = {"correction": self.correction[: self.n_fluid], "tensor": self.tensor,
+                   "viscous": self.viscous, "grad_rho": self.grad_rho}
+        for name, quantity in self.lagged.items():
+            quantity.target = targets[name]
+            quantity.latest = quantity.latest[index]
+            if quantity.previous is not None:
+                quantity.previous = quantity.previous[index]
+        self._renumbered()
+        self.update_neighbours()
+
+    def _renumbered(self):
+        """What a subclass keeps per fluid particle beyond the System's arrays."""
 
     def health(self):
         return equations.health(self.vel, self.rho, self.pos, self.n_fluid, self.rho0)

@@ -48,10 +48,33 @@ VARIABLES = {
     **{f"wall_position_{c}": (("wall_particle",), "m", f"wall particle {c} position")
        for c in AXES},
 }
+#: what a scene with open ends records (sph.open_ends, sph.measure): over time, and along x
+OPEN_SERIES = {
+    "particles_in_domain": ("1", "fluid particles in the domain, buffers included"),
+    "particles_fluid": ("1", "fluid particles between the inlet and outlet planes"),
+    "particles_inlet": ("1", "particles in the inlet buffer"),
+    "particles_outlet": ("1", "particles in the outlet buffer"),
+    "particles_created": ("1", "particles created at the inlet since t = 0"),
+    "particles_removed": ("1", "particles removed beyond the buffers since t = 0"),
+    "mass_in_domain": ("kg m-1", "mass of the fluid particles (per unit depth in 2D)"),
+    "mass_balance_error": ("1", "(mass in domain - (initial + created - removed)) / initial"),
+    "flow_rate": ("m2 s-1", "flow rate per unit depth through the middle of the channel"),
+    "pressure_at_inlet": ("Pa", "mean pressure of the fluid within one support of the inlet"),
+    "pressure_at_outlet": ("Pa", "mean pressure of the fluid within one support of the outlet"),
+    "centreline_offset2": ("m2", "mean squared distance of the centre-line particles from the axis"),
+}
+OPEN_LINES = {
+    "centreline_velocity": ("m s-1", "x velocity of the fluid near the axis, per bin along x"),
+    "pressure_line": ("Pa", "mean pressure of the fluid per bin along x"),
+}
+PARTICLE_KIND = ("1", "particle kind: 0 fluid, 1 inlet buffer, 2 outlet buffer, -1 absent "
+                 "(the count changes; snapshots are padded)")
 DERIVED_UNITS = {"dx": "m", "h": "m", "support_radius": "m", "segment_length": "m", "dt": "s",
                  "c0": "m s-1", "divergence_time": "s", "reference_speed": "m s-1",
                  "wall_seconds": "s", "shift_diffusivity": "m2 s-1",
-                 "background_pressure_applied": "Pa"}
+                 "background_pressure_applied": "Pa", "buffer_depth_m": "m",
+                 "pressure_drop_applied": "Pa", "pressure_gradient_force": "m s-2",
+                 "durst_entrance_length": "m"}
 
 
 def attribute(value):
@@ -70,14 +93,17 @@ def attribute(value):
 def to_dataset(records, snapshots, scene, params, derived) -> xr.Dataset:
     time = np.array([r["time"] for r in records], dtype=float)
     dim = scene.dim
-    n_fluid = len(snapshots[0]["position"]) if snapshots else 0
+    n_fluid = max((len(s["position"]) for s in snapshots), default=0)  # open ends: varies
 
     def series(name):
         return np.array([r[name] for r in records], dtype=float).reshape(len(records))
 
-    def snap(field, column=None):
-        values = [s[field] if column is None else s[field][:, column] for s in snapshots]
-        return np.array(values, dtype=float).reshape(len(snapshots), n_fluid)
+    def snap(field, column=None, fill=np.nan):
+        out = np.full((len(snapshots), n_fluid), fill, dtype=float)
+        for k, s in enumerate(snapshots):
+            values = s[field] if column is None else s[field][:, column]
+            out[k, : len(values)] = values
+        return out
 
     data = {name: series(name) for name in
             ("error_l2", "error_max", "error_thesis", "mean_velocity_x", "max_density_deviation",
@@ -105,6 +131,17 @@ def to_dataset(records, snapshots, scene, params, derived) -> xr.Dataset:
                                 {"units": "m", "long_name": profile.long_name})
     for name, (units, long_name) in scene.extra_variables.items():
         variables[name] = (("time",), series(name), {"units": units, "long_name": long_name})
+    if scene.open_ends is not None:
+        for name, (units, long_name) in OPEN_SERIES.items():
+            variables[name] = (("time",), series(name), {"units": units, "long_name": long_name})
+        centres = 0.5 * (scene.axial.edges[1:] + scene.axial.edges[:-1])
+        for name, (units, long_name) in OPEN_LINES.items():
+            values = np.array([r[name] for r in records], dtype=float).reshape(
+                len(records), len(centres))
+            variables[name] = (("time", "x"), values, {"units": units, "long_name": long_name})
+        coords["x"] = ("x", centres, {"units": "m", "long_name": scene.axial.long_name})
+        variables["particle_kind"] = (("snapshot", "particle"), snap("kind", fill=-1).astype(
+            np.int8), {"units": PARTICLE_KIND[0], "long_name": PARTICLE_KIND[1]})
     import xarray as xr
 
     ds = xr.Dataset(variables, coords=coords)

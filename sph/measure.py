@@ -20,6 +20,13 @@ def measure(system, scene, t: float) -> dict:
     """
     n = system.n_fluid
     pos, vel, mass = system.pos[:n], system.vel[:n], system.mass[:n]
+    lines = {}
+    if scene.open_ends is not None:  # the counts, and lines along the duct over its fluid
+        lines = _open_measures(system, scene)
+        fluid = scene.open_ends.kind == 0
+        if scene.measured is not None:
+            fluid &= scene.measured(pos)
+        pos, vel, mass = pos[fluid], vel[fluid], mass[fluid]
     record = {"time": t, "mean_velocity_x": float(np.sum(mass * vel[:, 0]) / np.sum(mass)),
               "max_density_deviation": float(np.abs(system.rho[:n] / system.rho0 - 1).max()),
               "max_mach_number": float(np.sqrt(np.sum(vel**2, axis=1)).max() / system.c0)}
@@ -39,6 +46,48 @@ def measure(system, scene, t: float) -> dict:
         record.update(scene.extra_measures(pos, vel, mass, t))
     if scene.rate_measures is not None:  # from the accelerations of the step's force pass
         record.update(scene.rate_measures(pos, vel, mass, system.acceleration(), t))
+    record.update(lines)
+    return record
+
+
+def _open_measures(system, scene) -> dict:
+    """Particle counts and mass balance (sph.open_ends), the flow rate through the middle
+    of the duct (its area x the mass flux / rho0 over a slab two spacings thick, per volume
+    sum m / rho of its particles: exact for a weakly compressible flow, whose mass flux is
+    the same all along, and for any particle volumes), the mean
+    pressure of the fluid next to each plane, and along the duct the centre-line speed and
+    the mean pressure per bin."""
+    ends = scene.open_ends
+    n = system.n_fluid
+    pos, vel, mass, pressure = system.pos[:n], system.vel[:n], system.mass[:n], system.p[:n]
+    record = ends.record(system)
+    fluid = ends.kind == 0
+    x = pos[:, 0]
+    dx = scene.sizes["dx"]
+    middle = fluid & (np.abs(x - 0.5 * (ends.x_in + ends.x_out)) <= dx)
+    rho = system.rho[:n]
+    volume = np.sum(mass[middle] / rho[middle])
+    record["flow_rate"] = float(ends.area * np.sum(mass[middle] * vel[middle, 0])
+                                / (system.rho0 * volume)) if volume > 0 else np.nan
+    for name, plane, side in (("pressure_at_inlet", ends.x_in, 1), ("pressure_at_outlet", ends.x_out, -1)):
+        near = fluid & (side * (x - plane) >= 0) & (side * (x - plane) <= ends.slab)
+        record[name] = float(pressure[near].mean()) if near.any() else np.nan
+    edges = scene.axial.edges
+    bins = len(edges) - 1
+    which = np.searchsorted(edges, x, side="right") - 1
+    inside = fluid & (which >= 0) & (which < bins)
+    axis = inside & (np.abs(ends.transverse(pos)) < scene.centreline_halfwidth)
+
+    def mean(values, mask):
+        count = np.bincount(which[mask], minlength=bins)
+        total = np.bincount(which[mask], values[mask], minlength=bins)
+        return np.divide(total, count, out=np.full(bins, np.nan), where=count > 0)
+
+    record["centreline_velocity"] = mean(vel[:, 0], axis)
+    offset = ends.transverse(pos)[axis]
+    record["centreline_offset2"] = float(np.mean(offset**2)) if offset.size else np.nan
+    record["pressure_line"] = mean(pressure, inside)
+    record["axial_centres"] = 0.5 * (edges[1:] + edges[:-1])
     return record
 
 

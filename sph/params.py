@@ -13,7 +13,8 @@ from dataclasses import dataclass
 from typing import Any
 
 KERNELS = ("gaussian", "quadratic", "cubic", "quintic", "wendland")
-SCENES = ("poiseuille", "pipe", "couette", "taylor_green")
+SCENES = ("poiseuille", "pipe", "couette", "taylor_green", "open_channel",
+          "open_pipe")
 LAYOUTS = ("lattice", "box_symmetric", "box_nonsymmetric", "random")
 
 
@@ -106,7 +107,8 @@ def _looks_numeric(text: str) -> bool:
 _P = Parameter
 PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
     _P("scene", "poiseuille", "-", str, "the flow (sph/scenes/): planar channel, 3D circular "
-       "pipe, plane Couette flow or decaying 2D vortex in a periodic box", choices=SCENES),
+       "pipe, plane Couette flow, decaying 2D vortex in a periodic box, or planar channel and "
+       "pipe with an inlet and an outlet", choices=SCENES),
     _P("kernel", "quintic", "-", str, "smoothing kernel", choices=KERNELS),
     _P("particles", 2500, "-", int, "fluid particles in the segment, as the thesis counts them "
        "(sets the spacing; null when particles_across is given)", 4, 10_000_000, nullable=True),
@@ -143,6 +145,16 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
     _P("pulse_harmonics", "", "-", str, "pulsatile driving: harmonics k = 2, 3, ... as "
        "comma-separated amplitude/S:phase-in-degrees pairs, amplitude_k cos(k omega t + "
        "phase_k), e.g. '0.5:30,0.2:-60' (empty = none; quote it in YAML); needs womersley"),
+    _P("inlet", "pressure", "-", str, "open_channel, open_pipe: the inlet's condition: pressure = "
+       "pressure_drop between inlet and outlet; plug = uniform inflow at 2 v0 / 3; profile = "
+       "the developed parabola of centre-line speed v0 (the outlet holds gauge pressure 0)",
+       choices=("pressure", "plug", "profile")),
+    _P("pressure_drop", None, "Pa", float, "open scenes, inlet pressure: inlet pressure - "
+       "outlet pressure (null = the one whose developed centre-line speed is v0)", -1e9, 1e9,
+       nullable=True),
+    _P("buffer_depth", 2.0, "-", float, "open scenes: depth of the inlet and outlet buffers "
+       "/ kernel support radius (the fluid next to a plane and the buffer particles it sees "
+       "need one support each; sph.open_ends)", 2.0, 100.0),
     _P("eos", "tait", "-", str, "equation of state", choices=("tait", "linear")),
     _P("gamma", 7.0, "-", float, "Tait exponent", 1.0, 20.0),
     _P("sound_speed_factor", 10.0, "-", float, "artificial sound speed c0 / reference speed",

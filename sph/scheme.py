@@ -21,7 +21,13 @@ of the same case run to t2.
   pressure field (the kernel sum of the positions cannot hold it); summation else;
 * walls: rows slide along them in every walled flow, so a walled flow gets the tensor
   form of the Laplacian correction (2D) and the kernel's background pressure;
-* the viscous smoothing correction (fluid pairs only): in flows without walls.
+* the viscous smoothing correction (fluid pairs only): in flows without walls;
+* a flow driven by a pressure difference (the scene declares its ``pressure_scale``: an
+  open duct) gets the pressure gradient renormalised by the lattice's first moment, 1 / M
+  (sph.kernels.Kernel.lattice_gradient_moment; a scalar Bonet & Lok 1999 correction): the
+  SPH gradient of its linear pressure is M times the exact one, and M != 1 is an error
+  that does not fall with resolution (quintic at h = 0.8 dx, 2D: 1.3 % of the flow rate);
+  a body-force-driven flow has no such gradient.
 """
 from __future__ import annotations
 
@@ -43,7 +49,9 @@ SHIFT_COEFFICIENT = 16.0
 
 def disordered(p: dict) -> bool:
     """Whether the particles are, or will be, off any lattice."""
-    parallel = getattr(scenes.module(p["scene"]), "PARALLEL_FLOW", False)
+    scene = scenes.module(p["scene"])
+    parallel = (scene.parallel_flow(p) if hasattr(scene, "parallel_flow")
+                else getattr(scene, "PARALLEL_FLOW", False))
     return p["layout"] == "random" or p["jitter"] > 0 or not parallel
 
 
@@ -99,6 +107,9 @@ def resolve(p: dict, g: dict, kernel: kernels.Kernel, dt: float) -> dict:
                 relaxation_on=chosen("relaxation", start_disordered),
                 smoothing_correction_on=chosen("smoothing_correction", not walled),
                 background_pressure_pa=factor * p["density"] * g["reference_speed"] ** 2,
+                pressure_gradient_scale=(
+                    1.0 / kernel.lattice_gradient_moment(g["h"] / g["dx"], g["dim"])
+                    if g.get("pressure_scale", 0.0) > 0 else 1.0),
                 background_pressure_factor=factor, tensor_correction_on=tensor,
                 particles_disordered=disorder)
 

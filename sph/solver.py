@@ -65,7 +65,7 @@ def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple:
     """(time step, dt_factor, acoustic dt_factor, c0, the viscous integrator's choice) of
     the case: the stable explicit step, or rkl2's (_viscous_step)."""
     force = max(abs(f) for f in g.get("peak_body_force", g["body_force"]))  # over a period
-    c0 = p["sound_speed_factor"] * g["reference_speed"]
+    c0 = sound_speed(p, g)
     if p["dt_factor"] is None:
         dt_factor = kernel.default_dt_factor(g["dim"])
         acoustic_dt_factor = kernel.default_acoustic_dt_factor(g["dim"])
@@ -77,6 +77,16 @@ def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple:
     split = _viscous_step(p, g, dt_max, dt_factor, acoustic_dt_factor, c0,
                           kernel.default_dt_factor(g["dim"]), force)
     return split["dt"], dt_factor, acoustic_dt_factor, c0, split
+
+
+def sound_speed(p: dict, g: dict) -> float:
+    """c0 = sound_speed_factor x max(U, sqrt(dp / rho0)): U the reference speed, dp the
+    pressure differences the flow's driving sets up, where the scene declares them
+    (``pressure_scale``: a pressure-driven duct), so that the density varies by ~ dp /
+    (rho0 c0^2) = 1 / sound_speed_factor^2 (Morris, Fox & Zhu 1997, eq. 5, its c^2 >= F L
+    term; a body-force-driven periodic flow has none)."""
+    scale = math.sqrt(g.get("pressure_scale", 0.0) / p["density"])
+    return p["sound_speed_factor"] * max(g["reference_speed"], scale)
 
 
 def _viscous_step(p: dict, g: dict, explicit_dt: float, dt_factor: float,
@@ -102,12 +112,14 @@ def _viscous_step(p: dict, g: dict, explicit_dt: float, dt_factor: float,
         raise ParameterError("viscous_integrator", "rkl2", "explicit or auto with "
                              "wall_velocity adami (its mirror velocity is not affine in the "
                              "fluid particle's own velocity; quadratic and morris are)")
-    if g.get("accelerating_walls"):  # rkl2's wall source sees the body force, not F - a_w
+    # rkl2's wall source sees the body force, not F - a_w
+    if g.get("accelerating_walls") or g.get("wall_source_varies"):
         affine = False
         if p["viscous_integrator"] == "rkl2":
             raise ParameterError("viscous_integrator", "rkl2", "explicit or auto for walls "
-                                 "that accelerate (womersley in scene couette): rkl2's wall "
-                                 "model does not take the walls' acceleration")
+                                 "that accelerate (womersley in scene couette) or whose "
+                                 "momentum balance takes the pressure gradient (the open "
+                                 "scenes): rkl2's wall model takes the body force alone")
     chosen = viscous.choose(p["viscous_integrator"], explicit_dt, split_dt, affine)
     stages = viscous.planned_stages(split_dt, limit) if chosen == "rkl2" else 0
     schedule = (viscous.Schedule(min(explicit_dt, split_dt), split_dt,
@@ -187,11 +199,13 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         skin=info["neighbour_skin"] * scene.sizes["dx"], corrected=p["laplacian_correction"],
         tensor_corrected=info["tensor_correction_on"],
         p_background=info["background_pressure_pa"],
+        pressure_gradient_scale=info["pressure_gradient_scale"],
         shift_diffusivity=info["shift_diffusivity"],
         delta=info["density_diffusion_delta"],
         dx=scene.sizes["dx"], antuono=info["density_diffusion_antuono"],
         smoothing_c=kernels.smoothing_coefficient(kernel.code, h, kernel.support, dim)
-        if info["smoothing_correction_on"] else 0.0, driving=scene.driving)
+        if info["smoothing_correction_on"] else 0.0, driving=scene.driving,
+        open_ends=scene.open_ends)
     return system, scene
 
 
@@ -258,8 +272,16 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
     started = clock.perf_counter()
     system, scene = build_system(info)
     relaxed = relax(system, scene, p, info)
-    start(system, scene_density=scene.initial_pressure is not None,
-          consistent_mass=p["particle_mass"] == "consistent")
+    consistent = p["particle_mass"] == "consistent"
+    if scene.open_ends is not None:  # masses first, then the ends make them uniform along x
+        initial = system.rho.copy()
+        system.update_neighbours()
+        if consistent:
+            system.mass_iterations, system.mass_correction = _consistent_masses(system)
+        system.rho[:] = initial
+        scene.open_ends.start(system)
+        consistent = False
+    start(system, scene_density=scene.initial_pressure is not None, consistent_mass=consistent)
     interactions = system.interactions()
     if scene.started is not None:
         n = system.n_fluid
@@ -288,7 +310,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
                 system.step(size)
                 step += 1
                 now += size
-            problem = _divergence(system, scene, p, info)
+            problem = _exchange(system, scene) or _divergence(system, scene, p, info)
             if problem:
                 status, reason, failed_at, failed_step = "diverged", problem, now, step
                 break
@@ -301,9 +323,9 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         records.append(record)
         # first and latest output; the latest is the last one reached if the run diverges
         if snapshots:
-            snapshots[1:] = [_snapshot(system, now)]
+            snapshots[1:] = [_snapshot(system, scene, now)]
         else:
-            snapshots.append(_snapshot(system, now))
+            snapshots.append(_snapshot(system, scene, now))
     derived = {key: info[key] for key in (
         "dx", "h", "support_radius", "particles_along", "segment_length", "fluid_particles",
         "wall_particles", "dt", "c0", "reynolds", "dim", "acoustic_dt_factor", "mach_number",
@@ -324,6 +346,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         shift_diffusivity=info["shift_diffusivity"],
         particles_disordered=info["particles_disordered"],
         background_pressure_applied=info["background_pressure_pa"],
+        pressure_gradient_scale=info["pressure_gradient_scale"],
         laplacian_correction_applied=("tensor" if info["tensor_correction_on"] else "trace")
         if p["laplacian_correction"] else "none",
         smoothing_correction=system.smoothing_c,
@@ -339,6 +362,9 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         wall_seconds=clock.perf_counter() - started, params_hash=parameter_hash(p),
         error_l2_normalisation=scene.error_norm_source if scene.error_norm else
         "the L2 norm of the exact velocity at the fluid particles at the output time")
+    if scene.open_ends is not None:  # the buffers and what the open scene derived
+        derived.update({key: scene.sizes[key] for key in OPEN_SIZES},
+                       particle_exchanges=scene.open_ends.exchanges)
     if scene.summarise is not None:  # e.g. amplitude and phase over the last period
         derived.update(scene.summarise(records))
     sizes = scene.sizes
@@ -356,6 +382,9 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
     return io.to_dataset(records, snapshots, scene, resolved, derived)
 
 
+#: what an open scene's sizes add to the case's attributes (sph.scenes.open_flow)
+OPEN_SIZES = ("buffer_columns", "buffer_depth_m", "open_capacity", "pressure_drop_applied",
+              "pressure_gradient_force", "developed_flow_rate", "durst_entrance_length")
 MASS_TOLERANCE = 1e-12  # |rho/rho0 - 1| after the consistent-mass iteration
 # rings converge in ~100; strong disorder has no positive solution, and under the
 # disordered scheme's wider kernel the fixed point stalls near 1e-4 (12 across, jitter 0.1),
@@ -381,6 +410,14 @@ def _consistent_masses(system: System) -> tuple[int, float]:
     return iteration, float(np.abs(system.mass[:n] / original - 1).max())
 
 
+def _exchange(system: System, scene: scenes.Scene) -> str:
+    """Open ends after a step: their state, then particles created and removed
+    (sph.open_ends); a problem if the count exceeds the capacity."""
+    if scene.open_ends is None:
+        return ""
+    return scene.open_ends.exchange(system)
+
+
 def _divergence(system: System, scene: scenes.Scene, p: dict, info: dict) -> str:
     nonfinite, density, speed = system.health()
     if nonfinite:
@@ -395,7 +432,10 @@ def _divergence(system: System, scene: scenes.Scene, p: dict, info: dict) -> str
     return ""
 
 
-def _snapshot(system: System, t: float) -> dict:
+def _snapshot(system: System, scene: scenes.Scene, t: float) -> dict:
     n = system.n_fluid
-    return dict(time=t, position=system.pos[:n].copy(), velocity=system.vel[:n].copy(),
-                density=system.rho[:n].copy(), pressure=system.p[:n].copy())
+    snapshot = dict(time=t, position=system.pos[:n].copy(), velocity=system.vel[:n].copy(),
+                    density=system.rho[:n].copy(), pressure=system.p[:n].copy())
+    if scene.open_ends is not None:
+        snapshot["kind"] = scene.open_ends.kind.copy()
+    return snapshot

@@ -648,7 +648,11 @@ class SplitSystem(System):
         self.spectral_bound = 0.0
         self.stages_taken = 0
         self.superstep_stages = []  # stages of each super-step (for the record)
+        self._renumbered()
+
+    def _renumbered(self):
         n, dim = self.n_fluid, self.dim
+        self.operator = None  # assembled again by the next force pass
         self._buffers = [np.zeros((n, dim)) for _ in range(4)] + [np.zeros((3, n, dim))]
         self._still = np.zeros((n, dim))  # the drift's zero acceleration (kick_drift)
 
@@ -700,6 +704,8 @@ class SplitSystem(System):
             self.calls["summation_density"] += 1
         else:
             equations.equation_of_state(particles, eos)
+        if self.open_ends is not None:
+            self.open_ends.impose_pressure(self)
         if self.n_total > self.n_fluid:
             equations.extrapolate_walls(particles, self.pairs(), self.walls(), self.smoothing(),
                                         eos, self.force)

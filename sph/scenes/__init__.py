@@ -73,6 +73,11 @@ class Scene:
     error_norm_source: str = ""
     summarise: Callable | None = None  # records -> {attribute: value}, after the run
     attribute_units: dict = field(default_factory=dict)  # attribute -> units, of summarise's
+    # open ends (sph.open_ends.OpenEnds; None = closed or periodic): the fluid count changes
+    open_ends: object | None = None
+    measured: Callable | None = None  # positions -> mask of the particles errors are over
+    axial: Profile | None = None  # lines along the duct: centre-line speed and pressure
+    centreline_halfwidth: float = 0.0  # |transverse| below which a particle is on the axis
 
     def __post_init__(self):
         n_wall = len(self.wall_position)
@@ -95,6 +100,8 @@ def module(name: str):
 
 #: parameters only wall particles use
 WALL_PARAMETERS = ("wall_velocity", "wall_layers")
+#: parameters only scenes with open ends use (a scene module declaring OPEN_ENDS = True)
+OPEN_PARAMETERS = ("inlet", "pressure_drop", "buffer_depth")
 
 
 def geometry(p: dict) -> dict:
@@ -104,6 +111,9 @@ def geometry(p: dict) -> dict:
     layout the scene does not build."""
     scene = module(p["scene"])
     unused = dict(getattr(scene, "IGNORED", {}))
+    if not getattr(scene, "OPEN_ENDS", False):
+        unused.update(dict.fromkeys(OPEN_PARAMETERS, "it has no inlet or outlet (scenes "
+                                    "open_channel and open_pipe have)"))
     _refuse_unused(p, unused)
     layouts = getattr(scene, "LAYOUTS", PARAMETERS["layout"].choices)
     if p["layout"] not in layouts:
