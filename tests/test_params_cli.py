@@ -93,8 +93,10 @@ def test_cli_run_writes_cf_dataset(tmp_path):
     ds = xr.open_dataset(out)
     for name, variable in {**ds.data_vars, **ds.coords}.items():
         assert variable.attrs.get("units") and variable.attrs.get("long_name"), name
+    unused = set(filter(None, ds.attrs["unused_parameters"].split(", ")))
+    assert unused == {"inlet", "pressure_drop", "buffer_depth"}  # only the open scenes' own
     for name in PARAMETERS:
-        assert name in ds.attrs, name
+        assert (name in ds.attrs) != (name in unused), name
     assert ds.attrs["status"] == "completed" and ds.attrs["particles_across"] == 8
     assert set(ds.error_l2.dims) == {"time"} and ds.sizes["time"] == 2
     assert ds.sizes["snapshot"] == 2

@@ -1,0 +1,195 @@
+"""Open ends (sph.open_ends, scenes open_channel and open_pipe): particles created and
+removed without loss, mass to round-off, the Hagen-Poiseuille flow rate, the entrance
+length's growth with Re, the capacity guard and refused input."""
+import math
+
+import numpy as np
+import pytest
+
+from cli_helpers import cli
+from sph import open_ends, solver
+from sph.params import ParameterError
+from sph.scenes import open_flow
+
+NU, D = 1e-6, 1e-3
+
+
+def channel(**overrides):
+    """open_channel at Re = U D / nu = 1 (v0 = 1.5 U), 10 across, 5 D between the planes."""
+    case = dict(scene="open_channel", particles_across=10, length_ratio=5.0, inlet="pressure",
+                v0=1.5e-3, t_end=1.0, output_interval=0.1)
+    case.update(overrides)
+    return case
+
+
+@pytest.fixture(scope="module")
+def pressure_driven():
+    return solver.run(channel())
+
+
+def test_every_particle_is_accounted_for(pressure_driven):
+    ds = pressure_driven
+    assert ds.attrs["status"] == "completed"
+    created, removed = ds.particles_created.values, ds.particles_removed.values
+    assert created[-1] > 50 and removed[-1] > 50  # the fluid was renewed several layers deep
+    initial = ds.attrs["fluid_particles"]
+    np.testing.assert_array_equal(ds.particles_in_domain.values, initial + created - removed)
+    np.testing.assert_array_equal(ds.particles_in_domain.values, ds.particles_fluid.values
+                                  + ds.particles_inlet.values + ds.particles_outlet.values)
+    # mass in the domain = initial + created - removed, to round-off
+    assert np.abs(ds.mass_balance_error.values).max() < 1e-13
+    # the buffers never empty: the inlet buffer keeps its depth of particles
+    assert ds.particles_inlet.values.min() >= ds.attrs["buffer_columns"] * 10 - 10
+
+
+def test_no_particle_is_lost_or_duplicated_at_the_planes(pressure_driven):
+    """The last snapshot: no two particles closer than half a spacing (a duplicate, or a
+    clone placed on a neighbour), no gap wider than two spacings along a row of the inlet
+    buffer (a lost particle), every particle inside the walls."""
+    ds = pressure_driven
+    kind = ds.particle_kind.values[-1]
+    present = kind >= 0
+    x, y = ds.position_x.values[-1][present], ds.position_y.values[-1][present]
+    dx = ds.attrs["dx"]
+    points = np.column_stack([x, y])
+    from scipy.spatial import cKDTree
+    distance, _ = cKDTree(points).query(points, k=2)
+    assert distance[:, 1].min() > 0.5 * dx
+    assert np.abs(y).max() < D / 2
+    inlet = kind[present] == open_ends.INLET
+    rows = np.floor((y[inlet] + D / 2) / dx)
+    for row in np.unique(rows):
+        along = np.sort(x[inlet][rows == row])
+        assert len(along) >= ds.attrs["buffer_columns"] - 1
+        assert np.diff(along).max() < 2 * dx
+
+
+def test_hagen_poiseuille_flow_rate_and_start_up(pressure_driven):
+    """Q = 2 d^3 dp / (3 mu L) within 1 % (the issue's target; measured 0.65 % at 10 across)
+    and the start-up series with F = dp / (rho L) within 1 % over the fluid away from the
+    planes: with the wall model blind to the pressure gradient the flow rate ran 10 % high in
+    the pipe, and without the first-moment renormalisation the profile 1.7 % low here."""
+    ds = pressure_driven
+    d, dp, length = D / 2, ds.attrs["pressure_drop_applied"], ds.attrs["segment_length"]
+    expected = 2 * d**3 * dp / (3 * 1000.0 * NU * length)
+    assert ds.attrs["developed_flow_rate"] == pytest.approx(expected, rel=1e-12)
+    steady = ds.flow_rate.values[-3:].mean()  # t >= 0.8 s: 1 - exp(-pi^2 0.8) from steady
+    assert steady == pytest.approx(expected, rel=0.01)
+    assert ds.error_l2.values[-4:].max() < 0.01
+    # the pressure is linear along the channel within 1 % of dp away from the buffers
+    line = ds.pressure_line.values[-1]
+    x = ds.x.values
+    linear = dp * (1 - x / length)
+    assert np.nanmax(np.abs(line - linear)) < 0.01 * dp
+
+
+def test_entrance_length_grows_with_reynolds_number():
+    """Plug inflow at Re 10 and 50, 10 across: the development length grows with Re and
+    lies within 25 % of Durst et al. 2005 (10 across resolves the entrance's boundary layer
+    coarsely; the study's 20 and 40 across cases measure the convergence)."""
+    lengths = {}
+    for reynolds, ratio, t_end in ((10, 3.0, 0.6), (50, 5.0, 0.3)):
+        u = reynolds * NU / D
+        ds = solver.run(channel(inlet="plug", v0=1.5 * u, length_ratio=ratio, t_end=t_end,
+                                output_interval=t_end / 6))
+        assert ds.attrs["status"] == "completed", ds.attrs["divergence_reason"]
+        lengths[reynolds] = ds.attrs["entrance_length"]
+        assert lengths[reynolds] == pytest.approx(ds.attrs["durst_entrance_length"], rel=0.25)
+    assert lengths[50] > 1.5 * lengths[10]
+
+
+def test_capacity_guard_stops_the_run_as_diverged(monkeypatch):
+    """With no margin over the initial count, the plug inflow's first new layer (created
+    before the outlet has removed one) exceeds the capacity: the run stops, says why, and
+    keeps what it measured."""
+    monkeypatch.setattr(open_flow, "CAPACITY_MARGIN", 1.0)
+    ds = solver.run(channel(inlet="plug", v0=1.5e-2, length_ratio=3.0, t_end=0.1,
+                            output_interval=0.01))
+    assert ds.attrs["status"] == "diverged"
+    assert "capacity" in ds.attrs["divergence_reason"]
+
+
+def test_memory_estimate_counts_the_capacity(monkeypatch):
+    base = solver.plan(channel())["memory_bytes"]
+    monkeypatch.setattr(open_flow, "CAPACITY_MARGIN", 2.0)
+    assert solver.plan(channel())["memory_bytes"] > base
+
+
+@pytest.mark.parametrize("settings,name", [
+    (dict(inlet="plug", pressure_drop=1.0), "pressure_drop"),
+    (dict(buffer_depth=1.0), "buffer_depth"),
+    (dict(length_ratio=0.0), "length_ratio"),
+    (dict(scene="poiseuille", inlet="plug"), "inlet"),
+    (dict(viscous_integrator="rkl2"), "viscous_integrator"),
+    (dict(body_force=1.0), "body_force"),
+])
+def test_bad_input_is_refused_by_name(settings, name):
+    case = channel(**settings)
+    if case["scene"] == "poiseuille":
+        case.pop("length_ratio")
+    with pytest.raises(ParameterError) as error:
+        solver.plan(case)
+    assert error.value.name == name
+
+
+def test_cli_refuses_bad_open_input_with_exit_2_before_work(tmp_path):
+    out = tmp_path / "case.nc"
+    result = cli("run", "--out", str(out), "--set", "scene=open_channel", "--set",
+                 "inlet=plug", "--set", "pressure_drop=2.0")
+    assert result.returncode == 2
+    assert "pressure_drop" in result.stderr and not out.exists()
+
+
+def test_renumbering_keeps_every_particle_state():
+    """A permutation of the fluid particles mid-run changes nothing but the order: every
+    per-particle array, the lagged corrections' histories included, moves with them (the
+    sums then run in another order: equal to round-off)."""
+    case = dict(scene="poiseuille", particles_across=10, length_ratio=0, t_end=0.01,
+                output_interval=0.01, viscous_integrator="explicit")
+    runs = []
+    for permute in (False, True):
+        info = solver.plan(case)
+        system, _ = solver.build_system(info)
+        solver.start(system)
+        for step in range(12):
+            system.step(info["dt"])
+            if permute and step == 5:
+                order = np.random.default_rng(1).permutation(system.n_fluid)
+                system.renumber_fluid(order)
+                inverse = np.argsort(order)
+        runs.append(system)
+    plain, permuted = runs
+    n = plain.n_fluid
+    np.testing.assert_allclose(permuted.vel[:n][inverse], plain.vel[:n], rtol=0, atol=1e-13 * 1.25e-5)
+    np.testing.assert_allclose(permuted.pos[:n][inverse], plain.pos[:n], rtol=0, atol=1e-15)
+
+
+def test_open_pipe_flow_rate_at_coarse_resolution():
+    """The 3D pipe, 8 across, 3 D long: the flow rate against Q = pi R^4 dp / (8 mu L) within
+    3 % at t = 0.3 s (0.99 of steady: exp(-(2 j01)^2 0.3 nu/D^2) ~ 0.1 % left); the periodic
+    pipe at this resolution is 2.6 % above its exact flux too."""
+    ds = solver.run(dict(scene="open_pipe", particles_across=8, length_ratio=3.0,
+                         inlet="pressure", v0=2e-3, t_end=0.3, output_interval=0.1))
+    radius, dp, length = D / 2, ds.attrs["pressure_drop_applied"], ds.attrs["segment_length"]
+    expected = math.pi * radius**4 * dp / (8 * 1000.0 * NU * length)
+    assert ds.attrs["developed_flow_rate"] == pytest.approx(expected, rel=1e-12)
+    assert ds.flow_rate.values[-1] == pytest.approx(expected, rel=0.03)
+    assert np.abs(ds.mass_balance_error.values).max() < 1e-13
+
+
+def test_export_writes_each_snapshot_s_own_particles(pressure_driven, tmp_path):
+    """ParaView gets, per snapshot, the particles present then (the count changes; the
+    file pads), with their kind."""
+    import meshio
+
+    from sph import export, io
+
+    path = io.write_dataset(pressure_driven, tmp_path / "open.nc")
+    written = export.export_vtu(path, tmp_path / "vtu")
+    kinds = pressure_driven.particle_kind.values
+    for index, file in enumerate(sorted(p for p in written if p.name.startswith("particles_"))):
+        mesh = meshio.read(file)
+        present = kinds[index] >= 0
+        assert len(mesh.points) == present.sum()
+        np.testing.assert_array_equal(mesh.point_data["kind"], kinds[index][present])
+        assert np.isfinite(mesh.points).all()
