@@ -18,7 +18,11 @@
 #              segment) and studies sweeping diameter (the thesis's fixed h
 #              against h proportional to dx: lean_fixed_h beside thesis);
 #   pulsatile  the Womersley page (results/report/pulsatile/analysis.html):
-#              pulsatile cases (womersley given) of the channel and the pipe.
+#              pulsatile cases (womersley given) of the channel and the pipe;
+#   open       the open duct page (results/report/open/analysis.html): scenes
+#              open_channel and open_pipe (Hagen-Poiseuille, development length
+#              against Durst et al. 2005, health of the ends), with a periodic
+#              reference case for the cost.
 # Write floats with a dot (1.0e-3): YAML reads 1e-3 as text.
 thesis_reference: config/thesis_reference.yaml
 
@@ -328,4 +332,101 @@ studies:
     fixed:
       <<: *pulse10
       scene: pipe
+    case_notebooks: false
+
+  # ---- the open duct: inlet and outlet (scenes open_channel, open_pipe) ----
+  # D = 1 mm, nu = 1e-6; Re = U D / nu with U the mean speed (channel v0 = 1.5 U, pipe 2 U).
+  # Hagen-Poiseuille: pressure-driven at Re 1 and 0.5 (channel) and 1 and 0.5 (pipe), from rest
+  # to nu t / D^2 = 1 (channel) and 0.3 (pipe: its slowest mode decays 2.3x faster).
+  open_hagen_poiseuille:
+    description: "Open channel, pressure-driven: two pressure drops x 10/20 across, 5 D long, from rest to nu t / D^2 = 1"
+    analysis: open
+    grid:
+      v0: [7.5e-4, 1.5e-3]
+      particles_across: [10, 20]
+    fixed: &open
+      scene: open_channel
+      inlet: pressure
+      length_ratio: 5.0
+      t_end: 1.0
+      output_interval: 0.05
+    case_notebooks: false
+  open_pipe_hagen_poiseuille:
+    description: "Open pipe (3D), pressure-driven: two pressure drops at 8 across, 3 D long, to nu t / D^2 = 0.3"
+    analysis: open
+    grid:
+      v0: [1.0e-3, 2.0e-3]
+    fixed:
+      scene: open_pipe
+      inlet: pressure
+      particles_across: 8
+      length_ratio: 3.0
+      t_end: 0.3
+      output_interval: 0.02
+    case_notebooks: false
+  # Development from a plug inflow: the domain about twice Durst's L_e plus 2 D, three
+  # flow-through times; the case pages show the developing profile.
+  open_entrance_re10:
+    description: "Open channel, plug inflow at Re 10: 10/20 across, 4 D long, 3 flow-through times"
+    analysis: open
+    grid:
+      particles_across: [10, 20]
+    fixed:
+      scene: open_channel
+      inlet: plug
+      v0: 0.015
+      length_ratio: 4.0
+      t_end: 1.2
+      output_interval: 0.05
+    case_notebooks: true
+  open_entrance_re50:
+    description: "Open channel, plug inflow at Re 50: 10/20 across, 6 D long, 3.3 flow-through times"
+    analysis: open
+    grid:
+      particles_across: [10, 20]
+    fixed:
+      scene: open_channel
+      inlet: plug
+      v0: 0.075
+      length_ratio: 6.0
+      t_end: 0.4
+      output_interval: 0.02
+    case_notebooks: false
+  open_entrance_re100:
+    description: "Open channel, plug inflow at Re 100: 10 across, 10 D long, 3 flow-through times (20 across left out: 8 min)"
+    analysis: open
+    grid:
+      particles_across: [10]
+    fixed:
+      scene: open_channel
+      inlet: plug
+      v0: 0.15
+      length_ratio: 10.0
+      t_end: 0.3
+      output_interval: 0.015
+    case_notebooks: false
+  open_pipe_entrance_re10:
+    description: "Open pipe (3D), plug inflow at Re 10: 8 across, 3 D long, 3.3 flow-through times"
+    analysis: open
+    grid:
+      particles_across: [8]
+    fixed:
+      scene: open_pipe
+      inlet: plug
+      v0: 0.02
+      length_ratio: 3.0
+      t_end: 1.0
+      output_interval: 0.05
+    case_notebooks: false
+  open_periodic_reference:
+    description: "The periodic channel at the open channel's resolution, length and Re 1 (the cost reference)"
+    analysis: open
+    grid:
+      particles_across: [20]
+    fixed:
+      scene: poiseuille
+      v0: 1.5e-3
+      length_ratio: 5.0
+      t_end: 1.0
+      output_interval: 0.05
     case_notebooks: false

@@ -25,7 +25,7 @@ from sph import budget as sph_budget
 from sph import params as sph_params
 
 #: The analysis pages a study can feed (its ``analysis`` option).
-ANALYSES = ("tradeoff", "stability", "lean", "scenes", "pulsatile")
+ANALYSES = ("tradeoff", "stability", "lean", "scenes", "pulsatile", "open")
 #: Grid keys that do not count as the swept axis of a stability study.
 STABILITY_NON_AXES = ("kernel", "scene")
 #: Parameters that are per-study options rather than grid/fixed values.
@@ -44,7 +44,10 @@ STUDY_OPTIONS = {
                                 "fixed h against the thesis grid), scenes (planar "
                                 "channel against round pipe: grid with scene poiseuille "
                                 "and pipe) or pulsatile (Womersley flow: particles per "
-                                "Stokes layer, cost, the quasi-steady model, against alpha)"},
+                                "Stokes layer, cost, the quasi-steady model, against alpha) "
+                                "or open (the open duct: Hagen-Poiseuille, development "
+                                "length, health of the ends, cost against the periodic "
+                                "segment)"},
 }
 #: sph parameters the config may not set in grid/fixed (they are study options).
 RESERVED_PARAMETERS = ("threads",)

@@ -220,3 +220,53 @@ if PULSATILE_STUDIES:
             "../scripts/pulsatile_section.py"
 
     LANDING_SECTIONS.append("results/report/sections/pulsatile.html")
+
+
+# The open duct (studies with `analysis: open`): Hagen-Poiseuille, development length,
+# health of the open ends and their cost; case files keyed study/case.
+OPEN_STUDIES = study_lib.analysis_studies(STUDIES, "open")
+OPEN_CASES = {f"{study}/{case}": f"results/{study}/cases/{case}.nc"
+              for study in OPEN_STUDIES for case in CASES[study]}
+
+
+if OPEN_STUDIES:
+
+    rule open_analysis:
+        input:
+            cases=list(OPEN_CASES.values()),
+            notebook=BASEDIR / "notebooks" / "open.ipynb",
+        output:
+            notebook="results/analysis/notebooks/open.ipynb",
+            html=report("results/report/open/analysis.html",
+                        caption="../report/study_page.rst", category="open",
+                        subcategory="Analysis"),
+        params:
+            parameters=lambda wc, input: {"case_files": resolved(OPEN_CASES),
+                                          "studies": OPEN_STUDIES},
+        log:
+            "results/analysis/logs/open.log",
+        benchmark:
+            "results/analysis/benchmarks/open.tsv"
+        conda:
+            "../envs/sph.yaml"
+        script:
+            "../scripts/render_notebook.py"
+
+    rule open_section:
+        input:
+            cases=list(OPEN_CASES.values()),
+            page="results/report/open/analysis.html",
+        output:
+            "results/report/sections/open.html",
+        params:
+            case_files=OPEN_CASES,
+        log:
+            "results/analysis/logs/open_section.log",
+        benchmark:
+            "results/analysis/benchmarks/open_section.tsv"
+        conda:
+            "../envs/sph.yaml"
+        script:
+            "../scripts/open_section.py"
+
+    LANDING_SECTIONS.append("results/report/sections/open.html")

@@ -20,15 +20,19 @@ properties:
                 uniqueItems: true
                 items:
                   description: 'the flow (sph/scenes/): planar channel, 3D circular pipe, plane Couette
-                    flow or decaying 2D vortex in a periodic box [-]'
+                    flow, decaying 2D vortex in a periodic box, or planar channel and pipe with an inlet
+                    and an outlet [-]'
                   type: string
                   enum:
                   - poiseuille
                   - pipe
                   - couette
                   - taylor_green
+                  - open_channel
+                  - open_pipe
                 description: 'values to sweep: the flow (sph/scenes/): planar channel, 3D circular pipe,
-                  plane Couette flow or decaying 2D vortex in a periodic box [-]'
+                  plane Couette flow, decaying 2D vortex in a periodic box, or planar channel and pipe
+                  with an inlet and an outlet [-]'
               kernel:
                 type: array
                 minItems: 1
@@ -231,6 +235,51 @@ properties:
                 description: 'values to sweep: pulsatile driving: harmonics k = 2, 3, ... as comma-separated
                   amplitude/S:phase-in-degrees pairs, amplitude_k cos(k omega t + phase_k), e.g. ''0.5:30,0.2:-60''
                   (empty = none; quote it in YAML); needs womersley [-]'
+              inlet:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'open_channel, open_pipe: the inlet''s condition: pressure = pressure_drop
+                    between inlet and outlet; plug = uniform inflow at 2 v0 / 3; profile = the developed
+                    parabola of centre-line speed v0 (the outlet holds gauge pressure 0) [-]'
+                  type: string
+                  enum:
+                  - pressure
+                  - plug
+                  - profile
+                description: 'values to sweep: open_channel, open_pipe: the inlet''s condition: pressure
+                  = pressure_drop between inlet and outlet; plug = uniform inflow at 2 v0 / 3; profile
+                  = the developed parabola of centre-line speed v0 (the outlet holds gauge pressure 0)
+                  [-]'
+              pressure_drop:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'open scenes, inlet pressure: inlet pressure - outlet pressure (null =
+                    the one whose developed centre-line speed is v0) [Pa]'
+                  type:
+                  - number
+                  - 'null'
+                  minimum: -1000000000.0
+                  maximum: 1000000000.0
+                description: 'values to sweep: open scenes, inlet pressure: inlet pressure - outlet pressure
+                  (null = the one whose developed centre-line speed is v0) [Pa]'
+              buffer_depth:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'open scenes: depth of the inlet and outlet buffers / kernel support radius
+                    (the fluid next to a plane and the buffer particles it sees need one support each;
+                    sph.open_ends) [-]'
+                  type: number
+                  minimum: 2.0
+                  maximum: 100.0
+                description: 'values to sweep: open scenes: depth of the inlet and outlet buffers / kernel
+                  support radius (the fluid next to a plane and the buffer particles it sees need one
+                  support each; sph.open_ends) [-]'
               eos:
                 type: array
                 minItems: 1
@@ -673,13 +722,16 @@ properties:
             properties:
               scene:
                 description: 'the flow (sph/scenes/): planar channel, 3D circular pipe, plane Couette
-                  flow or decaying 2D vortex in a periodic box [-]'
+                  flow, decaying 2D vortex in a periodic box, or planar channel and pipe with an inlet
+                  and an outlet [-]'
                 type: string
                 enum:
                 - poiseuille
                 - pipe
                 - couette
                 - taylor_green
+                - open_channel
+                - open_pipe
               kernel:
                 description: smoothing kernel [-]
                 type: string
@@ -787,6 +839,30 @@ properties:
                   pairs, amplitude_k cos(k omega t + phase_k), e.g. ''0.5:30,0.2:-60'' (empty = none;
                   quote it in YAML); needs womersley [-]'
                 type: string
+              inlet:
+                description: 'open_channel, open_pipe: the inlet''s condition: pressure = pressure_drop
+                  between inlet and outlet; plug = uniform inflow at 2 v0 / 3; profile = the developed
+                  parabola of centre-line speed v0 (the outlet holds gauge pressure 0) [-]'
+                type: string
+                enum:
+                - pressure
+                - plug
+                - profile
+              pressure_drop:
+                description: 'open scenes, inlet pressure: inlet pressure - outlet pressure (null = the
+                  one whose developed centre-line speed is v0) [Pa]'
+                type:
+                - number
+                - 'null'
+                minimum: -1000000000.0
+                maximum: 1000000000.0
+              buffer_depth:
+                description: 'open scenes: depth of the inlet and outlet buffers / kernel support radius
+                  (the fluid next to a plane and the buffer particles it sees need one support each; sph.open_ends)
+                  [-]'
+                type: number
+                minimum: 2.0
+                maximum: 100.0
               eos:
                 description: equation of state [-]
                 type: string
@@ -1042,11 +1118,13 @@ properties:
             - lean
             - scenes
             - pulsatile
+            - open
             description: 'the analysis page this study feeds: tradeoff (speed against accuracy), stability
               (one axis of the stability map: grid = kernel x that axis), lean (segment length, fixed
               h against the thesis grid), scenes (planar channel against round pipe: grid with scene poiseuille
               and pipe) or pulsatile (Womersley flow: particles per Stokes layer, cost, the quasi-steady
-              model, against alpha)'
+              model, against alpha) or open (the open duct: Hagen-Poiseuille, development length, health
+              of the ends, cost against the periodic segment)'
         required:
         - grid
         additionalProperties: false

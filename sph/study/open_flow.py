@@ -1,0 +1,250 @@
+"""The open duct (scenes open_channel and open_pipe, studies with ``analysis: open``):
+the Hagen-Poiseuille law, the development length against Durst et al. 2005, the health of
+the open ends over many flow-through times and their cost against the periodic segment.
+
+Every number comes from the case files (sph.scenes.open_flow, sph.open_ends): the steady
+flow rate is the mean of the mid-length flow rate over the last quarter of the outputs, the
+development length the 99 % point of the centre-line line averaged over the same outputs.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+import pandas as pd
+
+from .tables import load_case
+
+OPEN_SCENES = ("open_channel", "open_pipe")
+STEADY_SHARE = 0.25  # the share of the outputs, at the end, the steady means take
+TARGETS = {"flow_rate": 0.01, "pressure_line": 0.01, "start_up": 0.01, "entrance_length": 0.05,
+           "buffer_pressure": 0.01}
+
+
+def _last(values: np.ndarray) -> np.ndarray:
+    return values[-max(1, int(round(STEADY_SHARE * len(values)))):]
+
+
+def case_row(ds, case: str) -> dict:
+    a = ds.attrs
+    nu, rho = float(a["viscosity"]), float(a["density"])
+    diameter, length = float(a["diameter"]), float(a["segment_length"])
+    mean_factor = 2.0 / 3.0 if a["scene"] == "open_channel" else 0.5
+    row = {"case": case, "scene": a["scene"], "inlet": a["inlet"], "kernel": a["kernel"],
+           "particles_across": int(a["particles_across"]), "status": a["status"],
+           "length_over_d": length / diameter, "t_end": float(a["t_end"]),
+           "reynolds": mean_factor * float(a["reference_speed"]) * diameter / nu,
+           "steps": int(a["steps"]), "wall_seconds": float(a["wall_seconds"]),
+           "fluid_particles": int(a["fluid_particles"]),
+           "pressure_drop": float(a.get("pressure_drop_applied", np.nan))}
+    row["flow_throughs"] = row["t_end"] * mean_factor * float(a["reference_speed"]) / length
+    steps = max(row["steps"], 1)
+    row["microseconds_per_particle_step"] = 1e6 * row["wall_seconds"] / (steps * row["fluid_particles"])
+    if a["status"] != "completed" or ds.sizes.get("time", 0) == 0:
+        return row
+    expected = float(a["developed_flow_rate"])
+    if row["inlet"] == "pressure":  # the developed flow rate is Hagen-Poiseuille's of dp
+        row["flow_rate_hp"] = expected
+    flow = float(np.mean(_last(ds.flow_rate.values)))
+    row["flow_rate"] = flow
+    row["flow_rate_error"] = flow / expected - 1
+    row["mass_balance_error"] = float(np.abs(ds.mass_balance_error.values).max())
+    row["particles_created"] = int(ds.particles_created.values[-1])
+    row["particles_removed"] = int(ds.particles_removed.values[-1])
+    count = ds.particles_in_domain.values
+    row["count_drift"] = float((count.max() - count.min()) / count[0])
+    inlet = ds.particles_inlet.values
+    row["inlet_buffer_min_over_initial"] = float(inlet.min() / inlet[0])
+    dp = row["pressure_drop"]
+    if row["inlet"] == "pressure":
+        line = _last(ds.pressure_line.values).mean(axis=0)
+        x = ds.x.values
+        keep = (x > float(a["support_radius"])) & (x < length - float(a["support_radius"]))
+        row["pressure_line_error"] = float(np.nanmax(np.abs(line - dp * (1 - x / length))[keep]) / dp)
+        slab = 0.5 * float(a["support_radius"])  # the slab's mid-point next to each plane
+        for end, expected_p in (("inlet", dp * (1 - slab / length)), ("outlet", dp * slab / length)):
+            measured = float(np.mean(_last(ds[f"pressure_at_{end}"].values)))
+            row[f"pressure_at_{end}_error"] = (measured - expected_p) / dp
+        row["start_up_error"] = float(np.nanmax(ds.error_l2.values))
+        row["steady_error_l2"] = float(np.nanmax(_last(ds.error_l2.values)))
+    else:
+        durst = float(a["durst_entrance_length"])
+        row.update(entrance_length_over_d=float(a["entrance_length"]) / diameter,
+                   durst_over_d=durst / diameter,
+                   entrance_length_error=float(a["entrance_length"]) / durst - 1,
+                   plateau_length_over_d=float(a.get("entrance_length_plateau", np.nan)) / diameter,
+                   plateau_deficit=float(a.get("plateau_centreline_speed", np.nan))
+                   / float(a["developed_centreline_speed"]) - 1)
+    return row
+
+
+def case_table(case_files: Mapping[str, str | Path]) -> pd.DataFrame:
+    rows = []
+    for case, path in case_files.items():
+        ds = load_case(path)
+        if ds.attrs.get("scene") in OPEN_SCENES:
+            rows.append(case_row(ds, case))
+        else:  # the periodic segment at the same resolution, for the cost
+            a = ds.attrs
+            rows.append({"case": case, "scene": a["scene"], "inlet": "periodic",
+                         "particles_across": int(a["particles_across"]), "status": a["status"],
+                         "steps": int(a["steps"]), "wall_seconds": float(a["wall_seconds"]),
+                         "fluid_particles": int(a["fluid_particles"]),
+                         "microseconds_per_particle_step": 1e6 * float(a["wall_seconds"])
+                         / (max(int(a["steps"]), 1) * int(a["fluid_particles"]))})
+    return pd.DataFrame(rows)
+
+
+def hagen_poiseuille(table: pd.DataFrame) -> pd.DataFrame:
+    columns = ["scene", "particles_across", "pressure_drop", "flow_rate", "flow_rate_hp",
+               "flow_rate_error", "pressure_line_error", "steady_error_l2", "start_up_error",
+               "pressure_at_inlet_error", "pressure_at_outlet_error"]
+    rows = table[(table.get("inlet") == "pressure") & (table.status == "completed")]
+    return rows[[c for c in columns if c in rows]].sort_values(["scene", "pressure_drop", "particles_across"])
+
+
+def entrance_lengths(table: pd.DataFrame) -> pd.DataFrame:
+    columns = ["scene", "reynolds", "particles_across", "entrance_length_over_d", "durst_over_d",
+               "entrance_length_error", "plateau_length_over_d", "plateau_deficit",
+               "flow_rate_error"]
+    rows = table[(table.get("inlet") == "plug") & (table.status == "completed")]
+    return rows[[c for c in columns if c in rows]].sort_values(["scene", "reynolds", "particles_across"])
+
+
+def health(table: pd.DataFrame) -> pd.DataFrame:
+    columns = ["scene", "inlet", "reynolds", "particles_across", "status", "flow_throughs",
+               "particles_created", "particles_removed", "count_drift",
+               "inlet_buffer_min_over_initial", "mass_balance_error",
+               "pressure_at_inlet_error", "pressure_at_outlet_error"]
+    rows = table[table.inlet != "periodic"]
+    return rows[[c for c in columns if c in rows]].sort_values(["scene", "inlet", "reynolds", "particles_across"])
+
+
+def cost(table: pd.DataFrame) -> pd.DataFrame:
+    columns = ["scene", "inlet", "particles_across", "fluid_particles", "steps", "wall_seconds",
+               "microseconds_per_particle_step"]
+    return table[[c for c in columns if c in table]].sort_values(["particles_across", "scene"])
+
+
+def sentence(table: pd.DataFrame) -> str:
+    parts = []
+    hp = hagen_poiseuille(table)
+    if len(hp):
+        worst = hp.flow_rate_error.abs().max()
+        parts.append(f"Pressure-driven, the flow rate is within {100 * worst:.2g} % of "
+                     f"Hagen-Poiseuille's in {len(hp)} cases (target 1 %)")
+    entrance = entrance_lengths(table)
+    if len(entrance):
+        finest = entrance.loc[entrance.groupby(["scene", "reynolds"]).particles_across.idxmax()]
+        text = ", ".join(f"{r.scene} Re {r.reynolds:.3g}: {100 * r.entrance_length_error:+.2g} %"
+                         for r in finest.itertuples())
+        parts.append(f"the development length against Durst et al. 2005 at the finest "
+                     f"resolution (target 5 %): {text}")
+    return "; ".join(parts) + "." if parts else "No open-duct case completed."
+
+
+def _plt():
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def centreline_figure(case_files: Mapping[str, str | Path], table: pd.DataFrame):
+    """u_c / u_developed along x / (D Re) for each plug case: where the periodic segment
+    (the developed flow) is enough, with Durst et al.'s L_e marked."""
+    plt = _plt()
+    rows = table[(table.get("inlet") == "plug") & (table.status == "completed")]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for row in rows.itertuples():
+        ds = load_case(case_files[row.case])
+        line = _last(ds.centreline_velocity.values).mean(axis=0) / ds.attrs["developed_centreline_speed"]
+        x = ds.x.values / ds.attrs["diameter"]
+        label = f"{row.scene} Re {row.reynolds:.3g}, {row.particles_across} across"
+        axes[0].plot(x, line, label=label)
+        axes[1].semilogy(x / row.reynolds, np.abs(1 - line), label=label)
+        axes[0].axvline(row.durst_over_d, color="grey", ls=":", lw=0.8)
+    axes[0].axhline(0.99, color="k", lw=0.5)
+    axes[0].set(xlabel="x / D", ylabel="u_centre / u_developed", title="development from a plug inflow (Durst L_e dotted)")
+    axes[1].axhline(0.01, color="k", lw=0.5)
+    axes[1].set(xlabel="x / (D Re)", ylabel="|1 - u_centre / u_developed|", title="how far the profile is from developed")
+    axes[0].legend(fontsize=7)
+    return fig
+
+
+def hagen_poiseuille_figure(case_files: Mapping[str, str | Path], table: pd.DataFrame):
+    """The flow rate against dp with Hagen-Poiseuille's line, and the pressure along x."""
+    plt = _plt()
+    rows = table[(table.get("inlet") == "pressure") & (table.status == "completed")]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for scene, group in rows.groupby("scene"):
+        for across, sub in group.groupby("particles_across"):
+            axes[0].plot(sub.pressure_drop, sub.flow_rate / sub.flow_rate_hp, "o",
+                         label=f"{scene}, {across} across")
+    axes[0].axhline(1.0, color="k", lw=0.8)
+    axes[0].axhspan(0.99, 1.01, color="grey", alpha=0.2)
+    axes[0].set(xlabel="dp (Pa)", ylabel="Q / Q_Hagen-Poiseuille", title="flow rate against the pressure drop")
+    for row in rows.itertuples():
+        ds = load_case(case_files[row.case])
+        length = ds.attrs["segment_length"]
+        line = _last(ds.pressure_line.values).mean(axis=0) / row.pressure_drop
+        axes[1].plot(ds.x.values / length, line, label=f"{row.scene} {row.particles_across} across, dp {row.pressure_drop:.2g}")
+    axes[1].plot([0, 1], [1, 0], "k:", lw=0.8)
+    axes[1].set(xlabel="x / L", ylabel="p / dp", title="pressure along the duct")
+    axes[0].legend(fontsize=7)
+    axes[1].legend(fontsize=6)
+    return fig
+
+
+def health_figure(case_files: Mapping[str, str | Path], table: pd.DataFrame):
+    """Particle count and pressures next to the planes over flow-through times."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for row in table[table.inlet != "periodic"].itertuples():
+        ds = load_case(case_files[row.case])
+        if ds.sizes.get("time", 0) == 0:
+            continue
+        a = ds.attrs
+        mean_speed = (2.0 / 3.0 if a["scene"] == "open_channel" else 0.5) * a["reference_speed"]
+        through = ds.time.values * mean_speed / a["segment_length"]
+        label = f"{row.scene} {row.inlet} Re {row.reynolds:.3g}, {row.particles_across}"
+        axes[0].plot(through, ds.particles_in_domain.values / ds.particles_in_domain.values[0], label=label)
+        if row.inlet == "pressure":
+            axes[1].plot(through, ds.pressure_at_inlet.values / row.pressure_drop, label=label + " inlet")
+            axes[1].plot(through, ds.pressure_at_outlet.values / row.pressure_drop, "--", label=label + " outlet")
+    axes[0].set(xlabel="flow-through times", ylabel="particles / initial", title="particles in the domain")
+    axes[1].set(xlabel="flow-through times", ylabel="p / dp (fluid next to the plane)", title="pressure next to the planes")
+    axes[0].legend(fontsize=6)
+    axes[1].legend(fontsize=6)
+    return fig
+
+
+def axial_figure(ds):
+    """A case page's developing flow: the centre-line speed and the pressure along the
+    duct at a few output times (None for a case without open ends)."""
+    if "centreline_velocity" not in ds or ds.sizes.get("time", 0) == 0:
+        return None
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
+    x = ds.x.values / ds.attrs["diameter"]
+    times = np.unique(np.linspace(0, ds.sizes["time"] - 1, 5).astype(int))
+    for k in times:
+        label = f"t = {ds.time.values[k]:.3g} s"
+        axes[0].plot(x, ds.centreline_velocity.values[k], label=label)
+        axes[1].plot(x, ds.pressure_line.values[k], label=label)
+    axes[0].set(xlabel="x / D", ylabel="centre-line u (m/s)", title="developing flow along the duct")
+    axes[1].set(xlabel="x / D", ylabel="p (Pa)", title="pressure along the duct")
+    axes[0].legend(fontsize=7)
+    return fig
+
+
+def write_landing_section(out: str | Path, case_files: Mapping[str, str | Path]) -> str:
+    from .report import _escape
+
+    text = ("<h2 id='open'>The open duct: inlet and outlet</h2>\n"
+            f"<p>{_escape(sentence(case_table(case_files)))}</p>\n"
+            "<p><a href='open/analysis.html'>Open duct page</a></p>\n")
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text, encoding="utf-8")
+    return text
+
