@@ -418,6 +418,33 @@ studies:
       t_end: 1.0
       output_interval: 0.05
     case_notebooks: false
+  # Long-run health: 10 flow-through times (L / U) of each kind of inlet, 10 across.
+  open_health_pressure:
+    description: "Open channel, pressure-driven at Re 1, 10 across, 5 D long: 10 flow-through times (50 s)"
+    analysis: open
+    grid:
+      particles_across: [10]
+    fixed:
+      scene: open_channel
+      inlet: pressure
+      v0: 1.5e-3
+      length_ratio: 5.0
+      t_end: 50.0
+      output_interval: 0.5
+    case_notebooks: false
+  open_health_plug:
+    description: "Open channel, plug inflow at Re 10, 10 across, 4 D long: 10 flow-through times (4 s)"
+    analysis: open
+    grid:
+      particles_across: [10]
+    fixed:
+      scene: open_channel
+      inlet: plug
+      v0: 0.015
+      length_ratio: 4.0
+      t_end: 4.0
+      output_interval: 0.05
+    case_notebooks: false
   open_periodic_reference:
     description: "The periodic channel at the open channel's resolution, length and Re 1 (the cost reference)"
     analysis: open

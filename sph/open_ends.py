@@ -31,7 +31,6 @@ from typing import Callable
 import numpy as np
 
 from . import equations
-from .equations import density_from_pressure
 
 FLUID, INLET, OUTLET = 0, 1, 2
 KIND_NAMES = {FLUID: "fluid", INLET: "inlet buffer", OUTLET: "outlet buffer"}
@@ -39,6 +38,16 @@ KIND_NAMES = {FLUID: "fluid", INLET: "inlet buffer", OUTLET: "outlet buffer"}
 MINIMUM_DEPTH = 2.0
 #: the fluid slab next to a plane whose state the zero-gradient ends copy, / support radius
 SLAB = 1.0
+#: how far past a plane a creation or removal may wait, / support radius (exchange)
+LAG = 0.5
+
+
+def densities(pressure, rho0, c0, gamma, tait):
+    """equations.density_from_pressure over an array."""
+    pressure = np.asarray(pressure, dtype=float)
+    if tait:
+        return rho0 * np.maximum(1.0 + pressure * gamma / (rho0 * c0 * c0), 1e-12) ** (1.0 / gamma)
+    return rho0 + pressure / (c0 * c0)
 
 
 @dataclass
@@ -51,6 +60,7 @@ class OpenEnds:
     p_in: float  # pressure inlet: Pa (gauge)
     p_out: float  # outlet pressure, Pa
     slab: float  # thickness of the fluid slab next to a plane, m
+    lag: float  # how far past a plane a creation or removal may wait, m (see exchange)
     transverse: Callable[[np.ndarray], np.ndarray]  # positions -> coordinate across the duct
     edges: np.ndarray  # bins across the duct for the zero-gradient copies
     capacity: int  # the most fluid particles (buffers included) the run may hold
@@ -75,6 +85,8 @@ class OpenEnds:
         is that density, and the particles created behind it copy its mass)."""
         n = system.n_fluid
         self.kind = self.classify(system.pos[:n, 0]).astype(np.int8)
+        self.pending = np.zeros(n, dtype=bool)  # entered the fluid, its new particle to come
+        self._held = {}  # kind -> (mask, densities) of the last force pass
         self._wall_x = system.pos[n:, 0].copy()
         if system.wall_acceleration is None:  # it carries the pressure gradient's part
             system.wall_acceleration = np.zeros_like(system.wall_velocity)
@@ -106,10 +118,19 @@ class OpenEnds:
             intercept, slope = self._pressure_fit(system.p[:n], x, plane, side)
             at_plane = intercept if prescribed is None else prescribed
             pressure = at_plane + slope * (x[mask] - plane)
-            rho[mask] = [density_from_pressure(value, system.rho0, system.c0, system.gamma,
-                                               system.tait) for value in pressure]
+            rho[mask] = densities(pressure, system.rho0, system.c0, system.gamma, system.tait)
+            self._held[kind] = (mask, rho[mask].copy())
         equations.equation_of_state(system.particles(), system.eos())
         self._wall_gradient(system)
+
+    def restore_pressure(self, system) -> None:
+        """The buffers' densities of the last force pass (a step's continuity update moves
+        them after it), and their state."""
+        n = system.n_fluid
+        for mask, rho in self._held.values():
+            if len(mask) == n:
+                system.rho[:n][mask] = rho
+        equations.equation_of_state(system.particles(), system.eos())
 
     def _wall_gradient(self, system) -> None:
         """The walls' momentum balance sees the pressure gradient: nu lap u = a_w - F + grad
@@ -137,8 +158,11 @@ class OpenEnds:
         near = (self.kind == FLUID) & (distance >= 0) & (distance <= 2 * self.slab)
         if near.sum() < 3:
             return (float(pressure[near].mean()) if near.any() else 0.0), 0.0
-        slope, intercept = np.polyfit(x[near] - plane, pressure[near], 1)
-        return float(intercept), float(slope)
+        offset, values = x[near] - plane, pressure[near]
+        mean_x, mean_p = offset.mean(), values.mean()
+        spread = np.mean((offset - mean_x) ** 2)
+        slope = float(np.mean((offset - mean_x) * (values - mean_p)) / spread) if spread > 0 else 0.0
+        return float(mean_p - slope * mean_x), slope
 
     def hold_shift(self, shift_velocity, shift_du, shift_drho) -> None:
         """Buffer particles are not shifted: their state is the ends' (a truncated support
@@ -169,20 +193,30 @@ class OpenEnds:
             system.acc[:n][mask] = 0.0  # the next drift moves them at this velocity
 
     def exchange(self, system) -> str:
-        """After a step: the buffers' velocity and pressure (the step's continuity update
-        moved their densities), kinds from positions; new inlet-buffer particles behind those
-        that entered the fluid; particles beyond the buffers' outer ends removed. Returns a
-        problem ('' if none): the capacity exceeded."""
+        """After a step: the buffers' velocity and density (the step's continuity update
+        moved them), kinds from positions; then, when due, new inlet-buffer particles behind
+        those that entered the fluid and removal of those beyond the buffers' outer ends.
+        Due: a particle that entered is ``lag`` past the inlet, or one is ``lag`` beyond an
+        outer end. Both can wait: a new particle is put ``depth`` behind its source, where
+        a row of the inlet buffer moving as one would have it, and the buffers' parts more
+        than a support from the planes act on no fluid particle (their densities and
+        velocities are the ends', not their neighbours'); each exchange renumbers the
+        particles and rebuilds the neighbour list (lag 0: 3x the rebuilds of the periodic
+        channel). Returns a problem ('' if none): the capacity exceeded."""
         self.impose_velocity(system)
-        self.impose_pressure(system)
+        self.restore_pressure(system)
         n = system.n_fluid
         x = system.pos[:n, 0]
         kind = self.classify(x).astype(np.int8)
-        entered = np.flatnonzero((self.kind == INLET) & (kind != INLET))
-        gone = (x < self.x_in - self.depth) | (x > self.x_out + self.depth)
+        self.pending |= (self.kind == INLET) & (kind != INLET)
         self.kind = kind
-        if not entered.size and not gone.any():
+        low, high = self.x_in - self.depth, self.x_out + self.depth
+        due = ((self.pending & (x > self.x_in + self.lag)).any()
+               or (x > high + self.lag).any() or (x < low - self.lag).any())
+        if not due:
             return ""
+        entered = np.flatnonzero(self.pending)
+        gone = (x < low) | (x > high)
         kept = np.flatnonzero(~gone)
         index = np.concatenate([kept, entered])
         self.removed += int(gone.sum())
@@ -194,7 +228,10 @@ class OpenEnds:
         new = slice(len(kept), len(index))
         system.pos[new, 0] -= self.depth
         self.kind = np.concatenate([kind[kept], np.full(entered.size, INLET, np.int8)])
+        self.pending = np.zeros(system.n_fluid, dtype=bool)
+        self._held = {}
         self.impose_velocity(system)
+        self.impose_pressure(system)
         if system.n_fluid > self.capacity:
             return (f"fluid particle count {system.n_fluid} > capacity {self.capacity} "
                     "(inflow outran outflow)")

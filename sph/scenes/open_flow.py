@@ -173,7 +173,8 @@ def build(p: dict, duct: Duct, g: dict) -> Scene:
     ends = open_ends.OpenEnds(
         x_in=0.0, x_out=length, depth=buffer * dx, inlet=p["inlet"],
         inflow=None if p["inlet"] == "pressure" else inflow, p_in=dp, p_out=0.0,
-        slab=open_ends.SLAB * g["support_radius"], transverse=transverse,
+        slab=open_ends.SLAB * g["support_radius"], lag=open_ends.LAG * g["support_radius"],
+        transverse=transverse,
         edges=np.linspace(0.0, radius, max(2, across // 2) + 1), capacity=g["open_capacity"],
         section_size=len(section), area=duct.area(radius))
     measured, exact, reason, initial_pressure = None, None, "", None
