@@ -86,6 +86,7 @@ class OpenEnds:
         n = system.n_fluid
         self.kind = self.classify(system.pos[:n, 0]).astype(np.int8)
         self.pending = np.zeros(n, dtype=bool)  # entered the fluid, its new particle to come
+        self.returned = np.zeros(n, dtype=bool)  # back in the inlet buffer from the fluid
         self._held = {}  # kind -> (mask, densities) of the last force pass
         self._wall_x = system.pos[n:, 0].copy()
         if system.wall_acceleration is None:  # it carries the pressure gradient's part
@@ -208,15 +209,20 @@ class OpenEnds:
         n = system.n_fluid
         x = system.pos[:n, 0]
         kind = self.classify(x).astype(np.int8)
+        # a fluid particle back in the inlet buffer: its new particle is there already, so
+        # it goes (measured: kept, near-wall particles pushed back across the plane added
+        # two particles to a buffer of 80 within 0.1 s, and the buffer's rows clumped)
+        self.returned |= (self.kind == FLUID) & (kind == INLET) & ~self.pending
         self.pending |= (self.kind == INLET) & (kind != INLET)
+        self.pending &= kind != INLET  # back before its new particle came: none comes
         self.kind = kind
         low, high = self.x_in - self.depth, self.x_out + self.depth
-        due = ((self.pending & (x > self.x_in + self.lag)).any()
+        due = ((self.pending & (x > self.x_in + self.lag)).any() or self.returned.any()
                or (x > high + self.lag).any() or (x < low - self.lag).any())
         if not due:
             return ""
         entered = np.flatnonzero(self.pending)
-        gone = (x < low) | (x > high)
+        gone = (x < low) | (x > high) | self.returned
         kept = np.flatnonzero(~gone)
         index = np.concatenate([kept, entered])
         self.removed += int(gone.sum())
@@ -229,6 +235,7 @@ class OpenEnds:
         system.pos[new, 0] -= self.depth
         self.kind = np.concatenate([kind[kept], np.full(entered.size, INLET, np.int8)])
         self.pending = np.zeros(system.n_fluid, dtype=bool)
+        self.returned = np.zeros(system.n_fluid, dtype=bool)
         self._held = {}
         self.impose_velocity(system)
         self.impose_pressure(system)

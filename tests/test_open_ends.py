@@ -93,6 +93,13 @@ def test_entrance_length_grows_with_reynolds_number():
         ds = solver.run(channel(inlet="plug", v0=1.5 * u, length_ratio=ratio, t_end=t_end,
                                 output_interval=t_end / 6))
         assert ds.attrs["status"] == "completed", ds.attrs["divergence_reason"]
+        # a uniform inflow fills its buffer column by column: never more than full (a fluid
+        # particle pushed back across the plane, kept, would add one), and short by at most
+        # the columns whose new particles wait (sph.open_ends.LAG)
+        full = ds.attrs["buffer_columns"] * 10
+        waiting = math.ceil(open_ends.LAG * ds.attrs["support_radius"] / ds.attrs["dx"]) + 1
+        assert ds.particles_inlet.values.max() == full
+        assert ds.particles_inlet.values.min() >= full - 10 * waiting
         lengths[reynolds] = ds.attrs["entrance_length"]
         assert lengths[reynolds] == pytest.approx(ds.attrs["durst_entrance_length"], rel=0.25)
     assert lengths[50] > 1.5 * lengths[10]
