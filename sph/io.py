@@ -64,8 +64,8 @@ OPEN_SERIES = {
     "centreline_offset2": ("m2", "mean squared distance of the centre-line particles from the axis"),
 }
 OPEN_LINES = {
-    "centreline_velocity": ("m s-1", "x velocity of the fluid near the axis, per bin along x"),
-    "pressure_line": ("Pa", "mean pressure of the fluid per bin along x"),
+    "centreline_along_x": ("m s-1", "x velocity of the fluid near the axis, per bin along x"),
+    "pressure_along_x": ("Pa", "mean pressure of the fluid per bin along x"),
 }
 PARTICLE_KIND = ("1", "particle kind: 0 fluid, 1 inlet buffer, 2 outlet buffer, -1 absent "
                  "(the count changes; snapshots are padded)")

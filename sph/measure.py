@@ -83,10 +83,10 @@ def _open_measures(system, scene) -> dict:
         total = np.bincount(which[mask], values[mask], minlength=bins)
         return np.divide(total, count, out=np.full(bins, np.nan), where=count > 0)
 
-    record["centreline_velocity"] = mean(vel[:, 0], axis)
+    record["centreline_along_x"] = mean(vel[:, 0], axis)
     offset = ends.transverse(pos)[axis]
     record["centreline_offset2"] = float(np.mean(offset**2)) if offset.size else np.nan
-    record["pressure_line"] = mean(pressure, inside)
+    record["pressure_along_x"] = mean(pressure, inside)
     record["axial_centres"] = 0.5 * (edges[1:] + edges[:-1])
     return record
 

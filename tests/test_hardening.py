@@ -176,7 +176,8 @@ def test_unused_parameters_at_their_defaults_are_not_recorded_as_applied(tmp_pat
     assert result.returncode == 0, result.stderr
     attrs = io.read_dataset(out).attrs
     unused = ("walls", "wall_velocity", "wall_layers", "length_ratio", "forcing",
-              "profile_bins", "womersley", "pulse_amplitude", "pulse_mean", "pulse_harmonics")
+              "profile_bins", "womersley", "pulse_amplitude", "pulse_mean", "pulse_harmonics",
+              "inlet", "pressure_drop", "buffer_depth")  # the last three: the open scenes'
     assert attrs["unused_parameters"].split(", ") == list(unused)
     assert not set(unused) & set(attrs)
     assert attrs["kernel"] == "quintic" and attrs["particles_across"] == 16  # the used ones

@@ -77,7 +77,7 @@ def test_hagen_poiseuille_flow_rate_and_start_up(pressure_driven):
     assert steady == pytest.approx(expected, rel=0.01)
     assert ds.error_l2.values[-4:].max() < 0.01
     # the pressure is linear along the channel within 1 % of dp away from the buffers
-    line = ds.pressure_line.values[-1]
+    line = ds.pressure_along_x.values[-1]
     x = ds.x.values
     linear = dp * (1 - x / length)
     assert np.nanmax(np.abs(line - linear)) < 0.01 * dp

@@ -257,10 +257,10 @@ def summary(records: list, duct: Duct, radius: float) -> dict:
     length against the run's own plateau (the line's mean two to one diameters before the
     outlet), which lies below the analytic speed where the discrete flow is not developed
     yet or the outlet draws it down (measured, 20 across: 0.4 % at Re 10, 1 % at Re 50)."""
-    if not records or "centreline_velocity" not in records[-1]:
+    if not records or "centreline_along_x" not in records[-1]:
         return {}
     last = records[-max(1, int(round(STEADY_SHARE * len(records)))):]
-    line = np.nanmean([r["centreline_velocity"] for r in last], axis=0)
+    line = np.nanmean([r["centreline_along_x"] for r in last], axis=0)
     flow = float(np.mean([r["flow_rate"] for r in last]))
     offset2 = float(np.mean([r["centreline_offset2"] for r in last]))
     developed = flow / (duct.mean_factor * duct.area(radius)) * (1 - offset2 / radius**2)

@@ -18,7 +18,7 @@ from .tables import load_case
 
 OPEN_SCENES = ("open_channel", "open_pipe")
 STEADY_SHARE = 0.25  # the share of the outputs, at the end, the steady means take
-TARGETS = {"flow_rate": 0.01, "pressure_line": 0.01, "start_up": 0.01, "entrance_length": 0.05,
+TARGETS = {"flow_rate": 0.01, "pressure_along_x": 0.01, "start_up": 0.01, "entrance_length": 0.05,
            "buffer_pressure": 0.01}
 
 
@@ -58,7 +58,7 @@ def case_row(ds, case: str) -> dict:
     row["inlet_buffer_min_over_initial"] = float(inlet.min() / inlet[0])
     dp = row["pressure_drop"]
     if row["inlet"] == "pressure":
-        line = _last(ds.pressure_line.values).mean(axis=0)
+        line = _last(ds.pressure_along_x.values).mean(axis=0)
         x = ds.x.values
         keep = (x > float(a["support_radius"])) & (x < length - float(a["support_radius"]))
         row["pressure_line_error"] = float(np.nanmax(np.abs(line - dp * (1 - x / length))[keep]) / dp)
@@ -157,7 +157,7 @@ def centreline_figure(case_files: Mapping[str, str | Path], table: pd.DataFrame)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     for row in rows.itertuples():
         ds = load_case(case_files[row.case])
-        line = _last(ds.centreline_velocity.values).mean(axis=0) / ds.attrs["developed_centreline_speed"]
+        line = _last(ds.centreline_along_x.values).mean(axis=0) / ds.attrs["developed_centreline_speed"]
         x = ds.x.values / ds.attrs["diameter"]
         label = f"{row.scene} Re {row.reynolds:.3g}, {row.particles_across} across"
         axes[0].plot(x, line, label=label)
@@ -186,7 +186,7 @@ def hagen_poiseuille_figure(case_files: Mapping[str, str | Path], table: pd.Data
     for row in rows.itertuples():
         ds = load_case(case_files[row.case])
         length = ds.attrs["segment_length"]
-        line = _last(ds.pressure_line.values).mean(axis=0) / row.pressure_drop
+        line = _last(ds.pressure_along_x.values).mean(axis=0) / row.pressure_drop
         axes[1].plot(ds.x.values / length, line, label=f"{row.scene} {row.particles_across} across, dp {row.pressure_drop:.2g}")
     axes[1].plot([0, 1], [1, 0], "k:", lw=0.8)
     axes[1].set(xlabel="x / L", ylabel="p / dp", title="pressure along the duct")
@@ -221,7 +221,7 @@ def health_figure(case_files: Mapping[str, str | Path], table: pd.DataFrame):
 def axial_figure(ds):
     """A case page's developing flow: the centre-line speed and the pressure along the
     duct at a few output times (None for a case without open ends)."""
-    if "centreline_velocity" not in ds or ds.sizes.get("time", 0) == 0:
+    if "centreline_along_x" not in ds or ds.sizes.get("time", 0) == 0:
         return None
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
@@ -229,8 +229,8 @@ def axial_figure(ds):
     times = np.unique(np.linspace(0, ds.sizes["time"] - 1, 5).astype(int))
     for k in times:
         label = f"t = {ds.time.values[k]:.3g} s"
-        axes[0].plot(x, ds.centreline_velocity.values[k], label=label)
-        axes[1].plot(x, ds.pressure_line.values[k], label=label)
+        axes[0].plot(x, ds.centreline_along_x.values[k], label=label)
+        axes[1].plot(x, ds.pressure_along_x.values[k], label=label)
     axes[0].set(xlabel="x / D", ylabel="centre-line u (m/s)", title="developing flow along the duct")
     axes[1].set(xlabel="x / D", ylabel="p (Pa)", title="pressure along the duct")
     axes[0].legend(fontsize=7)
