@@ -187,8 +187,7 @@ class OpenEnds:
                 value = np.zeros((int(mask.sum()), vel.shape[1]))
                 value[:, 0] = self.inflow(pos[mask])
             else:
-                value = np.column_stack([self._copied(vel[:, c], pos, plane, mask, side)
-                                         for c in range(vel.shape[1])])
+                value = self._copied(vel, pos, plane, mask, side)
             vel[mask] = value
             system.vforce[:n][mask] = value
             system.acc[:n][mask] = 0.0  # the next drift moves them at this velocity
@@ -256,16 +255,20 @@ class OpenEnds:
                     mass_in_domain=mass, mass_balance_error=(mass - expected) / self.initial_mass)
 
     def _copied(self, values, pos, plane, mask, side) -> np.ndarray:
-        """Per transverse bin, the mean of ``values`` over the fluid slab next to ``plane``
-        (downstream of it for side +1, upstream for -1), at the masked particles."""
+        """Per transverse bin, the mean of ``values`` ((n,) or (n, k)) over the fluid slab
+        next to ``plane`` (downstream of it for side +1, upstream for -1), at the masked
+        particles."""
         x = pos[:, 0]
         slab = (self.kind == FLUID) & (side * (x - plane) >= 0) & (side * (x - plane) <= self.slab)
         bins = len(self.edges) - 1
         where = np.clip(np.searchsorted(self.edges, self.transverse(pos), side="right") - 1,
                         0, bins - 1)
+        columns = values.reshape(len(values), -1)
         count = np.bincount(where[slab], minlength=bins)
-        total = np.bincount(where[slab], values[slab], minlength=bins)
-        mean = np.divide(total, count, out=np.zeros(bins), where=count > 0)
+        mean = np.zeros((bins, columns.shape[1]))
+        for c in range(columns.shape[1]):
+            total = np.bincount(where[slab], columns[slab, c], minlength=bins)
+            mean[:, c] = np.divide(total, count, out=np.zeros(bins), where=count > 0)
         if (count == 0).any():  # a bin without fluid next to the plane: the slab's mean
-            mean[count == 0] = values[slab].mean() if slab.any() else 0.0
-        return mean[where[mask]]
+            mean[count == 0] = columns[slab].mean(axis=0) if slab.any() else 0.0
+        return mean[where[mask]].reshape((-1,) + values.shape[1:])

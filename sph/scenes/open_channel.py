@@ -35,7 +35,7 @@ def _wall_section(p, g):
 
 
 DUCT = open_flow.Duct("channel", 2, drop_factor=2.0, mean_factor=2.0 / 3.0,
-                      durst=(0.631, 0.0442), decay=VISCOUS_DECAY, area=lambda d: 2 * d,
+                      durst=(0.631, 0.0442), area=lambda d: 2 * d,
                       section=_section, wall_section=_wall_section, start_up=_start_up,
                       start_up_source="start-up plane Poiseuille flow (Morris, Fox & Zhu 1997 "
                       "eq. 23)")

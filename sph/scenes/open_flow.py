@@ -60,7 +60,6 @@ class Duct:
     drop_factor: float  # dp = drop_factor rho nu v0 L / R^2 (channel 2, pipe 4)
     mean_factor: float  # mean speed / centre-line speed (2/3, 1/2)
     durst: tuple  # (a, b) of Durst et al. 2005
-    decay: float  # slowest viscous decay rate x D^2 / nu
     area: Callable[[float], float]  # R -> cross-section (per unit depth in 2D)
     # (p, g) -> fluid section points (m, dim - 1), their volumes per unit length (m,)
     section: Callable

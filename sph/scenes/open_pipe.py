@@ -35,8 +35,7 @@ def _wall_section(p, g):
                 curvature=np.full(len(r), 1 / radius), volume=area * dx)
 
 
-DUCT = open_flow.Duct("pipe", 3, drop_factor=4.0, mean_factor=0.5, durst=(0.619, 0.0567),
-                      decay=VISCOUS_DECAY, area=lambda r: np.pi * r * r, section=_section,
+DUCT = open_flow.Duct("pipe", 3, drop_factor=4.0, mean_factor=0.5, durst=(0.619, 0.0567), area=lambda r: np.pi * r * r, section=_section,
                       wall_section=_wall_section, start_up=_start_up,
                       start_up_source=pipe.EXACT_SOURCE)
 

@@ -250,7 +250,7 @@ def _finest(table: pd.DataFrame) -> pd.DataFrame:
 
 def write_landing_section(out: str | Path, case_files: Mapping[str, str | Path]) -> str:
     """HTML fragment for the landing page: the sentence and a link to the page."""
-    from .report import _escape
+    from .report import _escape, write_fragment
 
     table = comparison_table(case_files)
     attrs = load_case(next(iter(case_files.values()))).attrs
@@ -259,8 +259,5 @@ def write_landing_section(out: str | Path, case_files: Mapping[str, str | Path])
     text = ("<h2 id='channel-pipe'>Planar channel against round pipe</h2>\n"
             f"<p>{_escape(sentence(table, exact))}</p>\n"
             "<p><a href='channel_pipe/analysis.html'>Channel against pipe page</a></p>\n")
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text, encoding="utf-8")
-    return text
+    return write_fragment(out, text)
 

@@ -14,12 +14,18 @@ from typing import Mapping
 import numpy as np
 import pandas as pd
 
+from ..scenes import module as scene_module
+from ..scenes.open_flow import STEADY_SHARE  # the share of the outputs the steady means take
 from .tables import load_case
 
 OPEN_SCENES = ("open_channel", "open_pipe")
-STEADY_SHARE = 0.25  # the share of the outputs, at the end, the steady means take
 TARGETS = {"flow_rate": 0.01, "pressure_along_x": 0.01, "start_up": 0.01, "entrance_length": 0.05,
            "buffer_pressure": 0.01}
+
+
+def _mean_factor(scene: str) -> float:
+    """Mean speed / centre-line speed of the scene's developed flow (its Duct)."""
+    return scene_module(scene).DUCT.mean_factor
 
 
 def _last(values: np.ndarray) -> np.ndarray:
@@ -30,7 +36,7 @@ def case_row(ds, case: str) -> dict:
     a = ds.attrs
     nu, rho = float(a["viscosity"]), float(a["density"])
     diameter, length = float(a["diameter"]), float(a["segment_length"])
-    mean_factor = 2.0 / 3.0 if a["scene"] == "open_channel" else 0.5
+    mean_factor = _mean_factor(a["scene"])
     row = {"case": case, "scene": a["scene"], "inlet": a["inlet"], "kernel": a["kernel"],
            "particles_across": int(a["particles_across"]), "status": a["status"],
            "length_over_d": length / diameter, "t_end": float(a["t_end"]),
@@ -204,7 +210,7 @@ def health_figure(case_files: Mapping[str, str | Path], table: pd.DataFrame):
         if ds.sizes.get("time", 0) == 0:
             continue
         a = ds.attrs
-        mean_speed = (2.0 / 3.0 if a["scene"] == "open_channel" else 0.5) * a["reference_speed"]
+        mean_speed = _mean_factor(a["scene"]) * a["reference_speed"]
         through = ds.time.values * mean_speed / a["segment_length"]
         label = f"{row.scene} {row.inlet} Re {row.reynolds:.3g}, {row.particles_across}"
         axes[0].plot(through, ds.particles_in_domain.values / ds.particles_in_domain.values[0], label=label)
@@ -238,13 +244,10 @@ def axial_figure(ds):
 
 
 def write_landing_section(out: str | Path, case_files: Mapping[str, str | Path]) -> str:
-    from .report import _escape
+    from .report import _escape, write_fragment
 
     text = ("<h2 id='open'>The open duct: inlet and outlet</h2>\n"
             f"<p>{_escape(sentence(case_table(case_files)))}</p>\n"
             "<p><a href='open/analysis.html'>Open duct page</a></p>\n")
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text, encoding="utf-8")
-    return text
+    return write_fragment(out, text)
 

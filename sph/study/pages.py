@@ -269,7 +269,7 @@ def write_landing_section(out: str | Path, tradeoff: Mapping[str, str | Path] | 
     Pareto figure, recommendation table, stability summary, lean savings,
     each with sentences computed from this run's tables. ``tradeoff`` and
     ``stability`` map study -> cases.csv, ``lean`` is :func:`sph.study.lean_inputs`."""
-    from .report import _escape, figure_to_data_uri, table_html
+    from .report import _escape, figure_to_data_uri, table_html, write_fragment
 
     plt = _plt()
     parts = ["<h2 id='speed-accuracy'>Speed against accuracy</h2>"]
@@ -299,7 +299,4 @@ def write_landing_section(out: str | Path, tradeoff: Mapping[str, str | Path] | 
                   f"{_escape(scale_sentence(effect))}</p>",
                   "<p><a href='lean/analysis.html'>Lean-scene analysis page</a></p>"]
     text = "\n".join(parts) + "\n"
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text, encoding="utf-8")
-    return text
+    return write_fragment(out, text)

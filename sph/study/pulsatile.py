@@ -372,13 +372,10 @@ def onsets(means=(0.0, 1.0)) -> dict:
 
 def write_landing_section(out: str | Path, case_files: Mapping[str, str | Path]) -> str:
     """HTML fragment for the landing page: the sentence and a link to the page."""
-    from .report import _escape
+    from .report import _escape, write_fragment
 
     table = case_table(case_files)
     text = ("<h2 id='pulsatile'>Pulsatile (Womersley) flow</h2>\n"
             f"<p>{_escape(sentence(table, layer_resolution(table), onsets()))}</p>\n"
             "<p><a href='pulsatile/analysis.html'>Pulsatile flow page</a></p>\n")
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text, encoding="utf-8")
-    return text
+    return write_fragment(out, text)

@@ -68,6 +68,14 @@ def figure_to_data_uri(fig) -> str:
     return "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode("ascii")
 
 
+def write_fragment(out: str | Path, text: str) -> str:
+    """Write a page or page fragment (UTF-8, its folder made) and return its text."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text, encoding="utf-8")
+    return text
+
+
 def _escape(value: Any) -> str:
     return html.escape("" if value is None else str(value))
 
@@ -193,7 +201,5 @@ def write_landing_page(out: str | Path, config: Mapping[str, Any], studies: Iter
                        results_dir: str | Path = "results",
                        extra_sections: Iterable[str | Path] = ()) -> None:
     """Write the landing page to ``out``."""
-    text = render_landing_page(config, studies, results_dir, extra_sections=extra_sections)
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text, encoding="utf-8")
+    write_fragment(out, render_landing_page(config, studies, results_dir,
+                                            extra_sections=extra_sections))
