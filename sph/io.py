@@ -66,6 +66,8 @@ OPEN_SERIES = {
 OPEN_LINES = {
     "centreline_along_x": ("m s-1", "x velocity of the fluid near the axis, per bin along x"),
     "pressure_along_x": ("Pa", "mean pressure of the fluid per bin along x"),
+    "development_along_x": ("1", "centre-line speed over the developed one of the bin's own "
+                            "flux (1 where the profile has developed), per bin along x"),
 }
 PARTICLE_KIND = ("1", "particle kind: 0 fluid, 1 inlet buffer, 2 outlet buffer, -1 absent "
                  "(the count changes; snapshots are padded)")

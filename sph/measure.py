@@ -84,11 +84,36 @@ def _open_measures(system, scene) -> dict:
         return np.divide(total, count, out=np.full(bins, np.nan), where=count > 0)
 
     record["centreline_along_x"] = mean(vel[:, 0], axis)
+    radius = scene.profile.edges[-1]
+    record["development_along_x"] = development_ratio(
+        which, bins, ends.transverse(pos), vel[:, 0], mass / rho, radius, inside, axis)
     offset = ends.transverse(pos)[axis]
     record["centreline_offset2"] = float(np.mean(offset**2)) if offset.size else np.nan
     record["pressure_along_x"] = mean(pressure, inside)
     record["axial_centres"] = 0.5 * (edges[1:] + edges[:-1])
     return record
+
+
+def development_ratio(which, bins, r, u, volume, radius, inside, axis) -> np.ndarray:
+    """Per bin along the duct: the centre-line speed over the centre-line speed the bin's
+    own flux would have developed (1 - r^2 / R^2 at the same particles, volume-weighted).
+
+    Exactly 1 for a developed profile at any particle positions and any bulk speed. That
+    makes it the weakly compressible form of Durst et al.'s criterion: the bulk speed
+    varies along the duct with the density, and a sound wave moves the whole section,
+    which a centre line against one flow rate reads as development (measured, channel
+    Re 50, 20 across: 0.7 % density change inlet to outlet, 1.8 % in the sound waves).
+    """
+    shape = 1 - (r / radius) ** 2
+    flux = np.bincount(which[inside], volume[inside] * u[inside], minlength=bins)
+    weight = np.bincount(which[inside], volume[inside] * shape[inside], minlength=bins)
+    count = np.bincount(which[axis], minlength=bins)
+    centre = np.bincount(which[axis], u[axis], minlength=bins)
+    centre_shape = np.bincount(which[axis], shape[axis], minlength=bins)
+    developed = np.divide(flux * centre_shape, weight * np.maximum(count, 1),
+                          out=np.full(bins, np.nan), where=(weight > 0) & (count > 0))
+    return np.divide(centre / np.maximum(count, 1), developed, out=np.full(bins, np.nan),
+                     where=np.isfinite(developed) & (developed != 0))
 
 
 def _profile(profile, pos, vel, exact) -> dict:

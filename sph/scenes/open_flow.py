@@ -223,8 +223,6 @@ def build(p: dict, duct: Duct, g: dict) -> Scene:
                       np.arange(0.0, length + 1e-12 * length, AXIAL_BIN * dx)),
         summarise=lambda records: summary(records, duct, radius),
         attribute_units={"entrance_length": "m", "developed_centreline_speed": "m s-1",
-                         "plateau_centreline_speed": "m s-1",
-                         "entrance_length_plateau": "m",
                          "durst_entrance_length": "m", "pressure_drop_applied": "Pa",
                          "steady_flow_rate": "m3 s-1" if duct.dim == 3 else "m2 s-1",
                          "pressure_gradient_force": "m s-2",
@@ -233,7 +231,7 @@ def build(p: dict, duct: Duct, g: dict) -> Scene:
 
 def entrance_length(centres: np.ndarray, centreline: np.ndarray, developed: float,
                     fraction: float = 0.99) -> float:
-    """Where the centre-line speed first reaches ``fraction`` of its developed value,
+    """Where the centre-line line first reaches ``fraction`` of its developed value,
     linearly between bin centres (NaN if it never does)."""
     target = fraction * developed
     above = np.flatnonzero(np.isfinite(centreline) & (centreline >= target))
@@ -247,27 +245,25 @@ def entrance_length(centres: np.ndarray, centreline: np.ndarray, developed: floa
 
 
 def summary(records: list, duct: Duct, radius: float) -> dict:
-    """The development length of the mean centre-line line over the last STEADY_SHARE of
-    the outputs (a disordered flow's line is noisy), by Durst et al.'s definition: where it
-    reaches 99 % of the fully developed centre-line speed, here that of the flow rate Q
-    measured at mid-length, Q / (mean_factor area) (1 - s^2 / R^2) at the centre-line
-    particles' mean s^2 (20 across, their rows sit dx/2 off the axis: 0.25 % below the
-    axis speed, which would move the 99 % point by a diameter at Re 100). Beside it, the
-    length against the run's own plateau (the line's mean two to one diameters before the
-    outlet), which lies below the analytic speed where the discrete flow is not developed
-    yet or the outlet draws it down (measured, 20 across: 0.4 % at Re 10, 1 % at Re 50)."""
-    if not records or "centreline_along_x" not in records[-1]:
+    """The development length by Durst et al.'s definition, where the centre-line speed
+    reaches 99 % of its fully developed value, taken on the line of development ratios
+    (sph.measure.development_ratio: each bin's centre line against the developed speed of
+    its own flux) averaged over the last STEADY_SHARE of the outputs (a disordered flow's
+    line is noisy). In an incompressible flow, whose flux is the same along the duct,
+    this is the criterion against one flow rate. Beside it, the mean ratio two to one
+    diameters before the outlet (1 where the discrete flow has developed there), and the
+    developed centre-line speed of the flow rate at mid-length (for the figures)."""
+    if not records or "development_along_x" not in records[-1]:
         return {}
     last = records[-max(1, int(round(STEADY_SHARE * len(records)))):]
-    line = np.nanmean([r["centreline_along_x"] for r in last], axis=0)
+    ratio = np.nanmean([r["development_along_x"] for r in last], axis=0)
     flow = float(np.mean([r["flow_rate"] for r in last]))
     offset2 = float(np.mean([r["centreline_offset2"] for r in last]))
     developed = flow / (duct.mean_factor * duct.area(radius)) * (1 - offset2 / radius**2)
     centres = records[-1]["axial_centres"]
     length = centres[-1] + 0.5 * (centres[1] - centres[0])
     window = (centres >= length - 4 * radius) & (centres <= length - 2 * radius)
-    plateau = float(np.nanmean(line[window])) if window.any() else math.nan
-    return dict(entrance_length=entrance_length(centres, line, developed),
-                developed_centreline_speed=developed, plateau_centreline_speed=plateau,
-                entrance_length_plateau=entrance_length(centres, line, plateau),
+    downstream = float(np.nanmean(ratio[window])) if window.any() else math.nan
+    return dict(entrance_length=entrance_length(centres, ratio, 1.0),
+                development_downstream=downstream, developed_centreline_speed=developed,
                 steady_flow_rate=flow, steady_outputs=len(last))

@@ -4,7 +4,8 @@ the open ends over many flow-through times and their cost against the periodic s
 
 Every number comes from the case files (sph.scenes.open_flow, sph.open_ends): the steady
 flow rate is the mean of the mid-length flow rate over the last quarter of the outputs, the
-development length the 99 % point of the centre-line line averaged over the same outputs.
+development length the 99 % point of the development ratio (the centre line against the
+developed speed of the local flux) averaged over the same outputs.
 """
 from __future__ import annotations
 
@@ -79,9 +80,7 @@ def case_row(ds, case: str) -> dict:
         row.update(entrance_length_over_d=float(a["entrance_length"]) / diameter,
                    durst_over_d=durst / diameter,
                    entrance_length_error=float(a["entrance_length"]) / durst - 1,
-                   plateau_length_over_d=float(a.get("entrance_length_plateau", np.nan)) / diameter,
-                   plateau_deficit=float(a.get("plateau_centreline_speed", np.nan))
-                   / float(a["developed_centreline_speed"]) - 1)
+                   downstream_deficit=float(a.get("development_downstream", np.nan)) - 1)
     return row
 
 
@@ -112,7 +111,7 @@ def hagen_poiseuille(table: pd.DataFrame) -> pd.DataFrame:
 
 def entrance_lengths(table: pd.DataFrame) -> pd.DataFrame:
     columns = ["scene", "reynolds", "particles_across", "entrance_length_over_d", "durst_over_d",
-               "entrance_length_error", "plateau_length_over_d", "plateau_deficit",
+               "entrance_length_error", "downstream_deficit",
                "flow_rate_error"]
     rows = table[(table.get("inlet") == "plug") & (table.status == "completed")]
     return rows[[c for c in columns if c in rows]].sort_values(["scene", "reynolds", "particles_across"])
@@ -156,14 +155,15 @@ def _plt():
 
 
 def centreline_figure(case_files: Mapping[str, str | Path], table: pd.DataFrame):
-    """u_c / u_developed along x / (D Re) for each plug case: where the periodic segment
-    (the developed flow) is enough, with Durst et al.'s L_e marked."""
+    """The development ratio (centre-line speed over the developed one of the local flux)
+    along x and x / (D Re) for each plug case: where the periodic segment (the developed
+    flow) is enough, with Durst et al.'s L_e marked."""
     plt = _plt()
     rows = table[(table.get("inlet") == "plug") & (table.status == "completed")]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     for row in rows.itertuples():
         ds = load_case(case_files[row.case])
-        line = _last(ds.centreline_along_x.values).mean(axis=0) / ds.attrs["developed_centreline_speed"]
+        line = np.nanmean(_last(ds.development_along_x.values), axis=0)
         x = ds.x.values / ds.attrs["diameter"]
         label = f"{row.scene} Re {row.reynolds:.3g}, {row.particles_across} across"
         axes[0].plot(x, line, label=label)
