@@ -175,9 +175,14 @@ class OpenEnds:
 
     # --- called by the solver after each step ---
     def impose_velocity(self, system) -> None:
-        """Inflow velocity in a velocity inlet; zero-gradient velocity at pressure ends."""
+        """Inflow velocity in a velocity inlet (steady: no acceleration); zero-gradient
+        velocity and acceleration at pressure ends. The acceleration matters: the next
+        step's forces see each particle's predicted velocity v + dt a, and a buffer held at
+        v would lag the fluid beside it by dt a, a divergence at the plane (measured, 10
+        across, starting from rest: the fluid's pressure 2.4 % of dp below its line next to
+        the inlet and above it next to the outlet, its speed 4 % slow at mid-length)."""
         n = system.n_fluid
-        pos, vel = system.pos[:n], system.vel[:n]
+        pos, vel, acc = system.pos[:n], system.vel[:n], system.acc[:n]
         for mask, plane, side, prescribed in (
                 (self.kind == INLET, self.x_in, +1, self.inlet != "pressure"),
                 (self.kind == OUTLET, self.x_out, -1, False)):
@@ -186,11 +191,13 @@ class OpenEnds:
             if prescribed:
                 value = np.zeros((int(mask.sum()), vel.shape[1]))
                 value[:, 0] = self.inflow(pos[mask])
+                rate = 0.0
             else:
-                value = self._copied(vel, pos, plane, mask, side)
+                both = self._copied(np.concatenate([vel, acc], axis=1), pos, plane, mask, side)
+                value, rate = np.split(both, 2, axis=1)
             vel[mask] = value
             system.vforce[:n][mask] = value
-            system.acc[:n][mask] = 0.0  # the next drift moves them at this velocity
+            acc[mask] = rate  # the next kick and drift carry them with the fluid beside them
 
     def exchange(self, system) -> str:
         """After a step: the buffers' velocity and density (the step's continuity update

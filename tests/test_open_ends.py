@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from cli_helpers import cli
-from sph import open_ends, solver
+from sph import measure, open_ends, solver
 from sph.params import ParameterError
 from sph.scenes import open_flow
 
@@ -38,8 +38,10 @@ def test_every_particle_is_accounted_for(pressure_driven):
                                   + ds.particles_inlet.values + ds.particles_outlet.values)
     # mass in the domain = initial + created - removed, to round-off
     assert np.abs(ds.mass_balance_error.values).max() < 1e-13
-    # the buffers never empty: the inlet buffer keeps its depth of particles
-    assert ds.particles_inlet.values.min() >= ds.attrs["buffer_columns"] * 10 - 10
+    # the buffers never empty: the inlet buffer is short by at most the columns whose new
+    # particles wait (sph.open_ends.LAG), 10 per column
+    waiting = math.ceil(open_ends.LAG * ds.attrs["support_radius"] / ds.attrs["dx"]) + 1
+    assert ds.particles_inlet.values.min() >= (ds.attrs["buffer_columns"] - waiting) * 10
 
 
 def test_no_particle_is_lost_or_duplicated_at_the_planes(pressure_driven):
@@ -105,6 +107,28 @@ def test_entrance_length_grows_with_reynolds_number():
         lengths[reynolds] = ds.attrs["entrance_length"]
         assert math.isfinite(lengths[reynolds])
     assert lengths[50] > 1.5 * lengths[10]
+
+
+def test_development_ratio_reads_the_shape_not_the_bulk_speed():
+    """The development measure (sph.measure.development_ratio) is 1 for a developed
+    profile at any particle positions and volumes whatever each section's bulk speed (the
+    density's change along a weakly compressible duct and a sound wave move the whole
+    section), and below 1 on the axis of a flatter, developing profile."""
+    rng = np.random.default_rng(3)
+    n, radius, bins = 6000, 0.5, 6
+    which = rng.integers(0, bins, n)
+    r = radius * np.sqrt(rng.uniform(0, 1, n))  # a disordered pipe section
+    volume = rng.uniform(0.5, 1.5, n)
+    bulk = 1 + 0.03 * np.arange(bins)  # a different bulk speed in each bin
+    axis = r < 0.1 * radius
+    inside = np.ones(n, bool)
+    developed = bulk[which] * (1 - (r / radius) ** 2)
+    ratio = measure.development_ratio(which, bins, r, developed, volume, radius, inside, axis)
+    np.testing.assert_allclose(ratio, 1.0, rtol=1e-12)
+    flatter = bulk[which] * (1 - (r / radius) ** 4)  # more of the flux near the wall
+    ratio = measure.development_ratio(which, bins, r, flatter, volume, radius, inside, axis)
+    # exact for a uniform sample: u_c / (2 x mean) = 1 / (2 x 2/3) = 0.75, within sampling
+    assert np.all(np.abs(ratio - 0.75) < 0.03)
 
 
 def test_capacity_guard_stops_the_run_as_diverged(monkeypatch):
