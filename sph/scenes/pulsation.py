@@ -218,15 +218,24 @@ def flow_measures(shape: Pulse, force_x: float, area: float, perimeter: float, d
     ``flux_exact(t)`` and ``stress_exact(t)`` the exact flux and mean wall stress / rho."""
     def extra(pos, vel, mass, t):
         near = distance(pos) < CENTRE_BAND * dx
+        sampled = exact_x(section(pos), t)
         return {"flux": area * float(np.sum(mass * vel[:, 0]) / np.sum(mass)),
                 "flux_exact": float(flux_exact(t)),
+                "flux_sampled_exact": area * float(np.sum(mass * sampled) / np.sum(mass)),
                 "centreline_velocity": float(vel[near, 0].mean()),
                 "centreline_velocity_exact": float(np.mean(exact_x(section(pos[near]), t)))}
 
     def rate(pos, vel, mass, acc, t):
         mean_acc = float(np.sum(mass * acc[:, 0]) / np.sum(mass))
-        return {"wall_shear_stress": area / perimeter * (force_x * shape.factor(t) - mean_acc),
-                "wall_shear_stress_exact": float(stress_exact(t))}
+        # the exact acceleration through the same mass-weighted mean (central difference)
+        eps = SAMPLED_RATE_STEP * shape.period
+        coordinates = section(pos)
+        exact_acc = (exact_x(coordinates, t + eps) - exact_x(coordinates, t - eps)) / (2 * eps)
+        mean_exact = float(np.sum(mass * exact_acc) / np.sum(mass))
+        driving = force_x * shape.factor(t)
+        return {"wall_shear_stress": area / perimeter * (driving - mean_acc),
+                "wall_shear_stress_exact": float(stress_exact(t)),
+                "wall_shear_stress_sampled_exact": area / perimeter * (driving - mean_exact)}
 
     flux_units = "m3 s-1" if dim == 3 else "m2 s-1"
     per = "" if dim == 3 else " per unit depth"
@@ -243,11 +252,25 @@ def flow_measures(shape: Pulse, force_x: float, area: float, perimeter: float, d
                               "mean x acceleration of the force pass)"),
         "wall_shear_stress_exact": ("m2 s-2", "exact mean wall shear stress / density, "
                                     "-nu du/dn at the walls (series from rest)"),
+        "flux_sampled_exact": (flux_units, f"exact volume flux{per} through the particles' "
+                               "own quadrature: cross-section x mass-weighted mean of the exact "
+                               "x velocity at the particles"),
+        "wall_shear_stress_sampled_exact": ("m2 s-2", "the momentum balance's wall stress / "
+                                            "density of the exact flow through the particles' "
+                                            "own quadrature (its mass-weighted mean "
+                                            "acceleration)"),
     }
     return dict(extra_measures=extra, rate_measures=rate, extra_variables=variables)
 
 
 FITTED = ("flux", "centreline_velocity", "wall_shear_stress")
+#: the measures built on mass-weighted means (a midpoint quadrature over the particle rows,
+#: O(dx^2) off the area integral: measured, alpha 4 pure oscillation, the exact flux through
+#: it is 0.70 % / 0.17 % above the analytic one at 10 / 20 across in the channel, 0.51 % at
+#: 20 in the pipe), fitted also against the exact flow through the same quadrature
+SAMPLED = ("flux", "wall_shear_stress")
+#: central-difference step of the exact acceleration, in periods
+SAMPLED_RATE_STEP = 1e-5
 
 
 def summary(shape: Pulse, units: dict):
@@ -285,6 +308,14 @@ def summary(shape: Pulse, units: dict):
                         f"{name}_phase": math.degrees(phase),
                         f"{name}_phase_exact": math.degrees(exact_phase),
                         f"{name}_phase_error": difference})
+            if name in SAMPLED and f"{name}_sampled_exact" in records[0]:
+                _, sampled_amplitude, sampled_phase = harmonic_fit(
+                    t, [r[f"{name}_sampled_exact"] for r in records], shape.omega)
+                out.update({
+                    f"{name}_quadrature_bias": sampled_amplitude / exact_amplitude - 1,
+                    f"{name}_amplitude_error_sampled": amplitude / sampled_amplitude - 1,
+                    f"{name}_phase_error_sampled": math.degrees(
+                        math.remainder(phase - sampled_phase, 2 * math.pi))})
         return out
 
     attribute_units = {"driving_period": "s", "driving_angular_frequency": "rad s-1",
@@ -295,6 +326,8 @@ def summary(shape: Pulse, units: dict):
                                     f"{name}_amplitude_exact": units[name],
                                     f"{name}_phase": "degree", f"{name}_phase_exact": "degree",
                                     f"{name}_phase_error": "degree"})
+            if name in SAMPLED:
+                attribute_units[f"{name}_phase_error_sampled"] = "degree"
     return dict(summarise=summarise, attribute_units=attribute_units)
 
 

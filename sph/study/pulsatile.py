@@ -7,7 +7,9 @@ would dominate the error at large alpha) at Womersley numbers alpha = L sqrt(ome
 the half-width or radius, for two kernels and two resolutions each. What each case measured
 (sph.scenes.pulsation): error_l2 over the last full period (normalised by the exact field's
 largest norm over the period), and amplitude and phase of the flux, the centre-line velocity
-and the wall shear stress against the exact series from rest.
+and the wall shear stress against the exact series from rest; the flux and the wall stress
+also against the exact flow through the particles' own quadrature (their mass-weighted means
+are a midpoint rule, ``*_quadrature_bias`` its own error for the exact flow).
 
 The Stokes layer is delta = sqrt(2 nu / omega) = sqrt(2) L / alpha; the particles per layer are
 delta / dx = (particles_across / sqrt(2)) / alpha. The quasi-steady model (the Poiseuille
@@ -29,6 +31,8 @@ SCENES = ("poiseuille", "pipe")
 TARGETS = (1e-2, 1e-3)  # error_l2 targets of the Stokes-layer resolution
 QUASI_STEADY_LIMIT = 1e-2  # the quasi-steady model is "wrong" beyond this error
 FITTED = ("flux", "centreline_velocity", "wall_shear_stress")
+#: also against the exact flow through the particles' own quadrature (sph.scenes.pulsation)
+SAMPLED = ("flux", "wall_shear_stress")
 #: alpha from which the Stokes layer is thinner than L / sqrt(2): below, the section and not the
 #: layer sets the resolution, and delta / dx is not the variable the error follows
 LAYER_ALPHA = 2.0
@@ -55,6 +59,10 @@ def case_row(ds, case: str) -> dict:
     for name in FITTED:
         row[f"error_{name}_amplitude"] = float(attrs.get(f"{name}_amplitude_error", np.nan))
         row[f"{name}_phase_error_deg"] = float(attrs.get(f"{name}_phase_error", np.nan))
+    for name in SAMPLED:  # against the exact flow through the particles' own quadrature
+        row[f"error_{name}_amplitude_sampled"] = float(
+            attrs.get(f"{name}_amplitude_error_sampled", np.nan))
+        row[f"{name}_quadrature_bias"] = float(attrs.get(f"{name}_quadrature_bias", np.nan))
     if attrs["status"] != "completed":
         row["error_l2"] = np.nan
     row["seconds_per_step"] = row["wall_seconds"] / row["steps"] if row["steps"] else np.nan
