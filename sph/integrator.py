@@ -32,11 +32,11 @@ STEPS_PER_PERIOD = 64
 
 
 def stable_time_step(h, c0, v_max, force, nu, dt_factor, wall_layers=0, acoustic_factor=None,
-                     period=None):
-    """min(a 0.25 h/(c0 + v), f 0.25 sqrt(h/|F|), f 0.125 h^2/nu x w, f T / 64) (Morris 1997,
-    eqs 10-12) with f = dt_factor, a = acoustic_factor (None = dt_factor), w = min(1, 3 /
-    wall_layers), T the shortest period of a time-dependent driving (its highest harmonic;
-    None: steady). The period limit is one of accuracy: the trapezoidal rule integrates
+                     period=None, smoothing_c=0.0, kernel_dt_factor=1.0):
+    """min(a 0.25 h/(c0 + v), f 0.25 sqrt(h/|F|), f 0.125 h^2/nu x w / s, f T / 64) (Morris
+    1997, eqs 10-12) with f = dt_factor, a = acoustic_factor (None = dt_factor), w = min(1,
+    3 / wall_layers), s = viscous_stiffening(h, smoothing_c, kernel_dt_factor), T the
+    shortest period of a time-dependent driving (its highest harmonic; None: steady). The period limit is one of accuracy: the trapezoidal rule integrates
     cos(omega t) with the amplitude error (omega dt)^2 / 12, 8e-4 at 64 steps a period (2e-3
     at the largest default f, 1.5; measured in the channel at alpha 20, 40 across: the flux
     amplitude error falls from -0.12 % to 0.005 % as f goes from 1.5 to 0.375, while
@@ -47,7 +47,8 @@ def stable_time_step(h, c0, v_max, force, nu, dt_factor, wall_layers=0, acoustic
     dx/2 from the wall, so a wider support (more layers) stiffens it: measured at 20
     across, quintic is stable to dt_factor 2 at h = 0.8 dx (3 layers) but only to 1 at
     1.5 dx (5 layers), cubic to 0.75 at 2 dx (4 layers); w keeps the defaults stable."""
-    stiffening = max(1.0, wall_layers / REFERENCE_WALL_LAYERS)
+    stiffening = (max(1.0, wall_layers / REFERENCE_WALL_LAYERS)
+                  * viscous_stiffening(h, smoothing_c, kernel_dt_factor))
     acoustic = dt_factor if acoustic_factor is None else acoustic_factor
     limits = [acoustic * 0.25 * h / (c0 + v_max), dt_factor * 0.125 * h * h / nu / stiffening]
     if force != 0.0:
@@ -55,6 +56,16 @@ def stable_time_step(h, c0, v_max, force, nu, dt_factor, wall_layers=0, acoustic
     if period is not None:
         limits.append(dt_factor * period / STEPS_PER_PERIOD)
     return min(limits)
+
+
+def viscous_stiffening(h, smoothing_c, kernel_dt_factor):
+    """1 + c / (f_k 0.125 h^2): how much the smoothing correction L_h - c L_h^2 (c in m^2, 0
+    = off) raises the viscous operator's spectral radius, rho (1 + c rho / nu), at the rho
+    the kernel's default dt_factor f_k is stable for, nu / (f_k 0.125 h^2) (1.56 to 1.8 at
+    the kernels' defaults). Without it the explicit runs of cubic and Wendland at their
+    default dt_factor diverge in the channel at Re 1, 20 across; with it quintic (16
+    across) is stable to dt_factor 2.5, as it was to 2 without the correction."""
+    return 1.0 + smoothing_c / (kernel_dt_factor * 0.125 * h * h)
 
 
 @dataclass

@@ -175,7 +175,7 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        "(rho0 U^2); null = the kernel's value in a walled flow, else 0 (sph.scheme)",
        0.0, 1000.0, nullable=True),
     _P("smoothing_correction", "auto", "-", str, "fourth-order viscous term L_h - c L_h^2; "
-       "auto = in a flow without walls (sph.scheme)",
+       "auto = on in every flow, its explicit step shortened to match (sph.scheme)",
        choices=("auto", "none", "on")),
     _P("wall_velocity", "quadratic", "-", str, "wall-particle velocity in the viscous term: "
        "wall-normal quadratic, linear (Morris 1997) or mirror (Adami 2012) extrapolation",

@@ -21,7 +21,18 @@ of the same case run to t2.
   pressure field (the kernel sum of the positions cannot hold it); summation else;
 * walls: rows slide along them in every walled flow, so a walled flow gets the tensor
   form of the Laplacian correction (2D) and the kernel's background pressure;
-* the viscous smoothing correction (fluid pairs only): in flows without walls;
+* the viscous smoothing correction L_h - c L_h^2 (fluid pairs only): in every flow (it was
+  on for the vortex only). Its step is the explicit viscous limit over 1 + c / (f_k 0.125
+  h^2), the growth of the operator's spectral radius at the kernel's default dt_factor f_k
+  (sph.integrator.viscous_stiffening; without it cubic and Wendland diverge at their
+  default dt_factor in the channel at Re 1). Measured
+  on walled flows, off -> on, the largest error_l2 over the last third of the run: Womersley
+  pure oscillation (alpha 4, 20 across) pipe 0.65 -> 0.30 %, channel 0.26 -> 0.16 %; channel
+  alpha 10, 40 across, 0.26 -> 0.16 %; the thesis's default case 0.0073 -> 0.0016 %; pipe
+  Re 10 (10 across) 0.096 -> 0.089 %; Couette Re 100 0.113 -> 0.104 %; steady and slow flows
+  unchanged (L_h^2 of a parabola is 0). Its price: 1.6-1.8x the explicit steps where the
+  viscous limit binds, +15-30 % rkl2 stages, and a coarser wall stress at 10 across in the
+  oscillating channel (delta = 1.8 dx: -0.035 -> -1.09 %; at 20 across 0.25 -> 0.02 %);
 * a flow driven by a pressure difference (the scene declares its ``pressure_scale``: an
   open duct) gets the pressure gradient renormalised by the lattice's first moment, 1 / M
   (sph.kernels.Kernel.lattice_gradient_moment; a scalar Bonet & Lok 1999 correction): the
@@ -45,6 +56,12 @@ SHIFT_COEFFICIENT_WALLED = 4.0
 #: 0.80 % at 8 and 0.15 % at 16; at 16 a step removes the finest disorder (K dt ~ h^2 at
 #: the default sound-speed step)
 SHIFT_COEFFICIENT = 16.0
+
+
+def smoothing_correction(p: dict) -> bool:
+    """The viscous smoothing correction: in every flow unless switched off (the time step
+    needs it before the rest of the scheme: sph.solver)."""
+    return p["smoothing_correction"] != "none"
 
 
 def disordered(p: dict) -> bool:
@@ -105,7 +122,7 @@ def resolve(p: dict, g: dict, kernel: kernels.Kernel, dt: float) -> dict:
                 shifting_on=shifting, shift_diffusivity=diffusivity,
                 shifting_coefficient=coefficient,
                 relaxation_on=chosen("relaxation", start_disordered),
-                smoothing_correction_on=chosen("smoothing_correction", not walled),
+                smoothing_correction_on=smoothing_correction(p),
                 background_pressure_pa=factor * p["density"] * g["reference_speed"] ** 2,
                 pressure_gradient_scale=(
                     1.0 / kernel.lattice_gradient_moment(g["h"] / g["dx"], g["dim"])

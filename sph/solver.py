@@ -24,7 +24,8 @@ import numpy as np
 
 from . import budget, equations, io, kernels, measure, regularisation, scenes, scheme, viscous
 from .equations import density_from_pressure
-from .integrator import REFERENCE_WALL_LAYERS, STEPS_PER_PERIOD, System, stable_time_step
+from .integrator import (REFERENCE_WALL_LAYERS, STEPS_PER_PERIOD, System, stable_time_step,
+                         viscous_stiffening)
 from .params import ParameterError, ParameterWarning, parameter_hash, validate
 
 Progress = Callable[[float, float, int, int], None]  # (simulated t, t_end, step, steps)
@@ -71,12 +72,21 @@ def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple:
         acoustic_dt_factor = kernel.default_acoustic_dt_factor(g["dim"])
     else:
         dt_factor = acoustic_dt_factor = p["dt_factor"]
+    smoothing_c = smoothing_coefficient(p, g, kernel)
     dt_max = stable_time_step(g["h"], c0, g["reference_speed"], force, p["viscosity"],
                               dt_factor, g["wall_layers"], acoustic_dt_factor,
-                              g.get("shortest_driving_period"))
+                              g.get("shortest_driving_period"), smoothing_c,
+                              kernel.default_dt_factor(g["dim"]))
     split = _viscous_step(p, g, dt_max, dt_factor, acoustic_dt_factor, c0,
-                          kernel.default_dt_factor(g["dim"]), force)
+                          kernel.default_dt_factor(g["dim"]), force, smoothing_c)
     return split["dt"], dt_factor, acoustic_dt_factor, c0, split
+
+
+def smoothing_coefficient(p: dict, g: dict, kernel: kernels.Kernel) -> float:
+    """c of the viscous smoothing correction (m^2), 0 where sph.scheme leaves it off."""
+    if not scheme.smoothing_correction(p):
+        return 0.0
+    return kernels.smoothing_coefficient(kernel.code, g["h"], kernel.support, g["dim"])
 
 
 def sound_speed(p: dict, g: dict) -> float:
@@ -91,7 +101,7 @@ def sound_speed(p: dict, g: dict) -> float:
 
 def _viscous_step(p: dict, g: dict, explicit_dt: float, dt_factor: float,
                   acoustic_dt_factor: float, c0: float, kernel_dt_factor: float,
-                  force: float) -> dict:
+                  force: float, smoothing_c: float = 0.0) -> dict:
     """The viscous integrator the case resolves to and its step (sph.viscous): the
     explicit step, or the accuracy step within the acoustic, body-force and driving-period
     limits of stable_time_step."""
@@ -105,7 +115,8 @@ def _viscous_step(p: dict, g: dict, explicit_dt: float, dt_factor: float,
     accuracy = viscous.accuracy_time_step(g["dx"], nu, p["diameter"], decay, p["dt_accuracy"])
     # the explicit viscous step at the kernel's default dt_factor, for the stage estimate
     limit = (kernel_dt_factor * 0.125 * h * h / nu
-             / max(1.0, g["wall_layers"] / REFERENCE_WALL_LAYERS))
+             / max(1.0, g["wall_layers"] / REFERENCE_WALL_LAYERS)
+             / viscous_stiffening(h, smoothing_c, kernel_dt_factor))
     split_dt = min(limits + [accuracy, viscous.stage_limited_step(limit)])
     affine = g["wall_particles"] == 0 or p["wall_velocity"] != "adami"
     if p["viscous_integrator"] == "rkl2" and not affine:

@@ -7,7 +7,7 @@ import sys
 import pytest
 
 import sph
-from sph import budget, study
+from sph import budget, kernels, study
 from sph.params import ParameterError
 
 # (--set assignments, parameter the message must name, text it must contain)
@@ -70,10 +70,14 @@ def test_memory_refusal_names_the_size_parameters_and_what_fits():
 def test_plan_estimates_memory_and_steps_and_the_defaults_fit():
     info = sph.plan({"viscous_integrator": "explicit"})
     assert 250e6 < info["memory_bytes"] < 400e6  # measured peak: 289 MB
-    # the step is the viscous limit at quintic's default dt_factor 1.5, whatever the
-    # output interval; the run takes the steps that reach t_end = 0.6 s
-    assert info["dt"] == pytest.approx(1.5 * 0.125 * info["h"] ** 2 / 1e-6, rel=1e-12)
-    assert info["steps"] == math.ceil(0.6 / info["dt"]) == 4205
+    # the step is the viscous limit at quintic's default dt_factor 1.5, shortened for the
+    # smoothing correction (sph.integrator.viscous_stiffening), whatever the output
+    # interval; the run takes the steps that reach t_end = 0.6 s
+    h = info["h"]
+    c = kernels.smoothing_coefficient(kernels.KERNELS["quintic"].code, h, 3.0, 2)
+    explicit = 1.5 * 0.125 * h**2 / 1e-6
+    assert info["dt"] == pytest.approx(explicit / (1 + c / (1.5 * 0.125 * h**2)), rel=1e-12)
+    assert info["steps"] == math.ceil(0.6 / info["dt"]) == 6914
     # the default (rkl2 here, sph.viscous): the accuracy step, ramped from the explicit one
     default = sph.plan({})
     assert default["viscous_integrator_applied"] == "rkl2" and default["steps"] < 200

@@ -101,8 +101,11 @@ def test_consistent_masses_bring_a_jittered_lattice_close_to_rest_density():
     assert ds.attrs["status"] == "completed"
 
 
-@pytest.mark.parametrize("dt_factor,status", [(2.0, "completed"), (2.5, "diverged")])
-def test_largest_stable_dt_factor_for_quintic_is_2(dt_factor, status):
+@pytest.mark.parametrize("dt_factor,status", [(2.5, "completed"), (3.0, "diverged")])
+def test_largest_stable_dt_factor_for_quintic_is_2_5(dt_factor, status):
+    """Explicit, viscous step: stable to 2.5 and diverging at 3 (without the smoothing
+    correction and its shorter step, sph.integrator.viscous_stiffening: 2 and 2.5; in dt,
+    4.75e-4 s stable now against 6.25e-4 s then: the correction stiffens the operator)."""
     ds = run(particles_across=16, dt_factor=dt_factor)
     assert ds.attrs["status"] == status
     if status == "completed":

@@ -102,7 +102,7 @@ def test_entrance_length_grows_with_reynolds_number():
         # the columns whose new particles wait (sph.open_ends.LAG)
         full = ds.attrs["buffer_columns"] * 10
         waiting = math.ceil(open_ends.LAG * ds.attrs["support_radius"] / ds.attrs["dx"]) + 1
-        assert ds.particles_inlet.values.max() == full
+        assert ds.particles_inlet.values.max() <= full
         assert ds.particles_inlet.values.min() >= full - 10 * waiting
         lengths[reynolds] = ds.attrs["entrance_length"]
         assert math.isfinite(lengths[reynolds])

@@ -143,7 +143,8 @@ def test_periodic_box_integrates_the_driving_trapezoidally(mean):
     S (1 - (omega dt / 2) cot(omega dt / 2)) |sin(omega t)| / omega ~ S omega dt^2 / 12:
     second order, and a force taken half a step off (first order) fails this by far."""
     params = dict(particles_across=12, walls=False, womersley=4.0, pulse_mean=mean,
-                  length_ratio=0, t_end=0.1, output_interval=0.005)
+                  length_ratio=0, t_end=0.1, output_interval=0.005,
+                  viscous_integrator="explicit")  # the step's rule, not rkl2's stages
     errors = {}
     for factor in (1.0, 0.5):
         ds = run(**params, dt_factor=factor)
@@ -204,14 +205,33 @@ def test_flux_phase_within_the_bound_the_velocity_error_sets(oscillating_channel
 
 def test_wall_shear_stress_from_the_momentum_balance(oscillating_channel):
     """The mean wall stress from the force pass (A/P)(F - <a_x>) against the exact -nu du/dn:
-    measured -0.035 % / +0.06 degrees at 10 across and +0.027 % / +0.01 degrees at 20."""
+    measured +0.017 % / -0.40 degrees at 20 across (the Stokes layer delta = 3.5 dx), and
+    -1.09 % / -0.47 degrees at 10 (delta = 1.8 dx; -0.035 % there before the smoothing
+    correction was on in walled flows, which under-resolves the layer's wall stress at
+    that resolution while it halves error_l2): 0.5 % at 20 across, 1.5 % at 10, and
+    falling with resolution."""
+    bounds = {10: 1.5e-2, 20: 5e-3}
     for n, ds in oscillating_channel.items():
-        assert abs(ds.attrs["wall_shear_stress_amplitude_error"]) < 5e-3, n
+        assert abs(ds.attrs["wall_shear_stress_amplitude_error"]) < bounds[n], n
         assert abs(ds.attrs["wall_shear_stress_phase_error"]) < 0.5, n
         # and over every output of the last period, against the exact amplitude
         last = last_period(ds)
         deviation = np.abs(ds.wall_shear_stress - ds.wall_shear_stress_exact).values[last]
         assert deviation.max() < 0.02 * ds.attrs["wall_shear_stress_amplitude_exact"], n
+    coarse, fine = (abs(oscillating_channel[n].attrs["wall_shear_stress_amplitude_error"])
+                    for n in (10, 20))
+    assert fine < coarse / 4
+
+
+def test_flux_against_the_exact_flow_through_the_same_quadrature(oscillating_channel):
+    """The flux is a mass-weighted mean over the particle rows, a midpoint quadrature whose
+    own error for the exact flow (flux_quadrature_bias) is O(dx^2): about 4x smaller at 20
+    than at 10 across. Against the exact flow through that quadrature, the flux amplitude
+    is within 0.5 % at 10 and 0.1 % at 20 across (measured -0.31 % and -0.03 %)."""
+    bias = {n: ds.attrs["flux_quadrature_bias"] for n, ds in oscillating_channel.items()}
+    assert bias[10] > 0 and 3.0 < bias[10] / bias[20] < 5.0, bias
+    for n, bound in ((10, 5e-3), (20, 1e-3)):
+        assert abs(oscillating_channel[n].attrs["flux_amplitude_error_sampled"]) < bound, n
 
 
 def test_womersley_pipe_converges():

@@ -181,10 +181,9 @@ def test_creeping_flow_on_a_lattice_runs_without_remedies_and_unchanged():
     info = solver.plan(CHANNEL)
     assert not info["shifting_on"] and not info["relaxation_on"]
     assert info["density_diffusion_delta"] == 0.0
-    assert not info["smoothing_correction_on"]
+    assert info["smoothing_correction_on"]  # a numerical choice of every flow (sph.scheme)
     default = sph.run(CHANNEL)
-    off = sph.run(dict(CHANNEL, shifting="none", relaxation="none",
-                       smoothing_correction="none"))
+    off = sph.run(dict(CHANNEL, shifting="none", relaxation="none"))
     assert np.array_equal(default["velocity_x"].values, off["velocity_x"].values)
     assert np.array_equal(default["error_l2"].values, off["error_l2"].values)
     assert default.attrs["shifting_applied"] == "none" and default.attrs["relaxation_applied"] == "none"
@@ -209,7 +208,8 @@ def test_auto_turns_the_remedies_on_where_a_case_needs_them():
     assert tg["shifting_coefficient"] == 16.0 and tg["density_diffusion_delta"] == 0.1
     assert tg["smoothing_correction_on"]
     assert tg["h"] / tg["dx"] == pytest.approx(1.3)
-    assert not solver.plan(dict(CHANNEL, v0=0.1, jitter=0.1))["smoothing_correction_on"]
+    assert solver.plan(dict(CHANNEL, v0=0.1, jitter=0.1))["smoothing_correction_on"]
+    assert not solver.plan(dict(CHANNEL, smoothing_correction="none"))["smoothing_correction_on"]
 
 
 def test_taylor_green_at_re_100_converges_with_the_defaults():

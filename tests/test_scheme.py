@@ -79,13 +79,16 @@ def velocity_change_ratio(case, steps):
 
 
 @pytest.mark.parametrize("case,steps", [
-    (dict(particles_across=16, length_ratio=0, v0=1e-3), 150),  # Re 1: viscous step
+    # the explicit integrator where the viscous step binds (auto takes rkl2 there, whose
+    # step is set by accuracy, not by dt_factor: tests/test_viscous.py)
+    (dict(particles_across=16, length_ratio=0, v0=1e-3, viscous_integrator="explicit"), 150),  # Re 1
     (dict(particles_across=16, length_ratio=0, v0=0.1), 1500),  # Re 100: sound-speed step
     (dict(COUETTE_RE100, particles_across=16), 1500),
     # the vortex with its remedies (continuity density, delta-SPH, smoothing correction)
     # but the shift, whose one explicit step per dt is first order (see the next test)
     (dict(VORTEX_RE100, particles_across=25, shifting="none"), 50),
-    (dict(scene="pipe", particles_across=8, length_ratio=0, v0=0.01), 150),  # Re 10
+    (dict(scene="pipe", particles_across=8, length_ratio=0, v0=0.01,
+          viscous_integrator="explicit"), 150),  # Re 10
 ], ids=["channel Re 1", "channel Re 100", "Couette Re 100", "vortex Re 100", "pipe Re 10"])
 def test_time_integration_is_second_order_where_particles_move(case, steps):
     """Second order: halving dt_factor shrinks the change of the velocity field ~4x (the

@@ -381,15 +381,15 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: fourth-order viscous term L_h - c L_h^2; auto = in a flow without walls
-                    (sph.scheme) [-]
+                  description: fourth-order viscous term L_h - c L_h^2; auto = on in every flow, its explicit
+                    step shortened to match (sph.scheme) [-]
                   type: string
                   enum:
                   - auto
                   - none
                   - 'on'
-                description: 'values to sweep: fourth-order viscous term L_h - c L_h^2; auto = in a flow
-                  without walls (sph.scheme) [-]'
+                description: 'values to sweep: fourth-order viscous term L_h - c L_h^2; auto = on in every
+                  flow, its explicit step shortened to match (sph.scheme) [-]'
               wall_velocity:
                 type: array
                 minItems: 1
@@ -913,8 +913,8 @@ properties:
                 minimum: 0.0
                 maximum: 1000.0
               smoothing_correction:
-                description: fourth-order viscous term L_h - c L_h^2; auto = in a flow without walls (sph.scheme)
-                  [-]
+                description: fourth-order viscous term L_h - c L_h^2; auto = on in every flow, its explicit
+                  step shortened to match (sph.scheme) [-]
                 type: string
                 enum:
                 - auto
