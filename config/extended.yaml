@@ -365,7 +365,9 @@ studies:
       output_interval: 0.02
     case_notebooks: false
   # Development from a plug inflow: the domain about twice Durst's L_e plus 2 D, three
-  # flow-through times; the case pages show the developing profile.
+  # flow-through times; the case pages show the developing profile. 100 outputs: the
+  # development length is read on the mean line of the last quarter of them (25 samples;
+  # one sample's 99 % point scatters by +-8 % at Re 100, 20 across).
   open_entrance_re10:
     description: "Open channel, plug inflow at Re 10: 10/20 across, 4 D long, 3 flow-through times"
     analysis: open
@@ -377,7 +379,7 @@ studies:
       v0: 0.015
       length_ratio: 4.0
       t_end: 1.2
-      output_interval: 0.05
+      output_interval: 0.012
     case_notebooks: true
   open_entrance_re50:
     description: "Open channel, plug inflow at Re 50: 10/20 across, 6 D long, 3.3 flow-through times"
@@ -390,20 +392,20 @@ studies:
       v0: 0.075
       length_ratio: 6.0
       t_end: 0.4
-      output_interval: 0.02
+      output_interval: 0.004
     case_notebooks: false
   open_entrance_re100:
-    description: "Open channel, plug inflow at Re 100: 10 across, 10 D long, 3 flow-through times (20 across left out: 8 min)"
+    description: "Open channel, plug inflow at Re 100: 10/20 across, 10 D long, 3 flow-through times"
     analysis: open
     grid:
-      particles_across: [10]
+      particles_across: [10, 20]
     fixed:
       scene: open_channel
       inlet: plug
       v0: 0.15
       length_ratio: 10.0
       t_end: 0.3
-      output_interval: 0.015
+      output_interval: 0.003
     case_notebooks: false
   open_pipe_entrance_re10:
     description: "Open pipe (3D), plug inflow at Re 10: 8 across, 3 D long, 3.3 flow-through times"
@@ -416,7 +418,7 @@ studies:
       v0: 0.02
       length_ratio: 3.0
       t_end: 1.0
-      output_interval: 0.05
+      output_interval: 0.01
     case_notebooks: false
   # Long-run health: 10 flow-through times (L / U) of each kind of inlet, 10 across.
   open_health_pressure:
