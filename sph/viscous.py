@@ -24,7 +24,7 @@ tests/test_viscous.py). K is the second-order Runge-Kutta-Legendre super-step RK
 tau <= (s^2 + s - 2) / (2 rho), rho the spectral radius of L, here its Gershgorin bound
 (L is similar to a symmetric matrix: m_a K_ab = m_b K_ba, so its spectrum is real); stiff
 modes are damped, |R| <= 1 on the whole interval. The smoothing correction L - c L_h^2
-(flows without walls) takes two products per stage. One force pass per step, as the
+(every flow, sph.scheme) takes two products per stage. One force pass per step, as the
 explicit step (two with a continuity density).
 
 Second order: each part is, and the split is symmetric. Holding P in the kicks (rather
@@ -88,7 +88,10 @@ CHANNEL_DECAY = math.pi**2
 #: default h/dx measured 0.80-1.10 in the channel (quintic, gaussian 0.80, quadratic 0.84,
 #: cubic 1.04, Wendland 1.10; the same at 17-46 across), 0.89-1.29 in the pipe (quintic
 #: 1.29, gaussian 0.93, cubic 0.89, quadratic 1.15, Wendland 1.24), 2.13 for the vortex
-#: (its smoothing correction adds c/nu rho^2); the largest of the walled flows
+#: (its smoothing correction adds c/nu rho^2); the largest of the walled flows. These were
+#: measured before the correction was on in walled flows; it raises the bound by about as
+#: much as sph.integrator.viscous_stiffening shortens the step (stages: +15-30 %, e.g. the
+#: Womersley pipe at alpha 4, 20 across, 846 -> 1104), so the product stays near these
 PLAN_SPECTRAL_RADIUS = 1.3
 #: most stages the plan lets a half step take: the step shrinks to what they cover
 #: (RKL2 stays stable with more, Meyer et al. 2014, but a step that needs them is no
