@@ -1,6 +1,7 @@
 """Per-case cluster requests from sph.study.resources (no cluster needed)."""
 import pytest
 
+from sph import kernels
 from sph.study import resources
 from sph.params import ParameterError, validate
 from sph.study.resources import estimate_resources, explain_resources
@@ -62,14 +63,17 @@ def test_throughput_can_be_calibrated(monkeypatch):
 
 
 def test_case_size_follows_the_time_step_formula():
-    """steps = t_end / dt with dt = dt_factor min(0.25 h/(c0+v0), 0.125 h^2/nu, 0.25 sqrt(h/F))
-    and the quintic default dt_factor 1.5 (the explicit step; rkl2's: test_viscous)."""
+    """steps = t_end / dt with dt = dt_factor min(0.25 h/(c0+v0), 0.125 h^2/nu / s,
+    0.25 sqrt(h/F)), the quintic default dt_factor 1.5 and s the smoothing correction's
+    stiffening 1 + c / (1.5 x 0.125 h^2) (the explicit step; rkl2's: test_viscous)."""
     size = resources.case_size({"particles": 10_000, "length_ratio": 4.0,
                                 "viscous_integrator": "explicit"})
     across = (10_000 / 4.0) ** 0.5  # 50
     h = 0.8 * 1e-3 / across  # the quintic default h/dx
     nu, v0 = 1e-6, 1.25e-5
-    dt = 1.5 * min(0.25 * h / (11 * v0), 0.125 * h * h / nu,
+    stiffening = 1 + kernels.smoothing_coefficient(kernels.KERNELS["quintic"].code, h, 3.0, 2) / (
+        1.5 * 0.125 * h * h)
+    dt = 1.5 * min(0.25 * h / (11 * v0), 0.125 * h * h / nu / stiffening,
              0.25 * (h / (2 * nu * v0 / 0.5e-3 ** 2)) ** 0.5)
     assert size["fluid_particles"] == 10_000
     assert size["steps"] == pytest.approx(0.6 / dt, rel=1e-3, abs=60)  # rounded per output
