@@ -36,8 +36,9 @@ def stable_time_step(h, c0, v_max, force, nu, dt_factor, wall_layers=0, acoustic
     """min(a 0.25 h/(c0 + v), f 0.25 sqrt(h/|F|), f 0.125 h^2/nu x w / s, f T / 64) (Morris
     1997, eqs 10-12) with f = dt_factor, a = acoustic_factor (None = dt_factor), w = min(1,
     3 / wall_layers), s = viscous_stiffening(h, smoothing_c, kernel_dt_factor), T the
-    shortest period of a time-dependent driving (its highest harmonic; None: steady). The period limit is one of accuracy: the trapezoidal rule integrates
-    cos(omega t) with the amplitude error (omega dt)^2 / 12, 8e-4 at 64 steps a period (2e-3
+    shortest period of a time-dependent driving (its highest harmonic; None: steady). The
+    period limit is one of accuracy: the trapezoidal rule integrates cos(omega t) with the
+    amplitude error (omega dt)^2 / 12, 8e-4 at 64 steps a period (2e-3
     at the largest default f, 1.5; measured in the channel at alpha 20, 40 across: the flux
     amplitude error falls from -0.12 % to 0.005 % as f goes from 1.5 to 0.375, while
     error_l2, 0.7 %, is spatial); the viscous limit alone, which does not depend on omega,

@@ -25,8 +25,8 @@ of the same case run to t2.
   on for the vortex only). Its step is the explicit viscous limit over 1 + c / (f_k 0.125
   h^2), the growth of the operator's spectral radius at the kernel's default dt_factor f_k
   (sph.integrator.viscous_stiffening; without it cubic and Wendland diverge at their
-  default dt_factor in the channel at Re 1). Measured
-  on walled flows, off -> on, the largest error_l2 over the last third of the run: Womersley
+  default dt_factor in the channel at Re 1). Measured on walled flows, off -> on, the
+  largest error_l2 over the last third of the run: Womersley
   pure oscillation (alpha 4, 20 across) pipe 0.65 -> 0.30 %, channel 0.26 -> 0.16 %; channel
   alpha 10, 40 across, 0.26 -> 0.16 %; the thesis's default case 0.0073 -> 0.0016 %; pipe
   Re 10 (10 across) 0.096 -> 0.089 %; Couette Re 100 0.113 -> 0.104 %; steady and slow flows
