@@ -435,8 +435,16 @@ def _divergence(system: System, scene: scenes.Scene, p: dict, info: dict) -> str
         return "non-finite value"
     if density > p["density_tolerance"]:
         return f"density deviation {density:.3g} > density_tolerance {p['density_tolerance']:g}"
-    if scene.escaped is not None and scene.escaped(system.pos[: system.n_fluid]):
-        return "fluid particle crossed a wall"
+    if scene.escaped is not None:
+        outside = np.flatnonzero(scene.escaped(system.pos[: system.n_fluid]))
+        if outside.size:
+            where = ", ".join(f"{x:.4g}" for x in system.pos[outside[0]])
+            kind = ""
+            kinds = scene.open_ends.kind if scene.open_ends is not None else None
+            if kinds is not None and len(kinds) > outside[0]:
+                kind = f", {('fluid', 'inlet buffer', 'outlet buffer')[kinds[outside[0]]]}"
+            return (f"fluid particle crossed a wall ({outside.size} outside; the first at "
+                    f"({where}) m{kind})")
     bound = p["speed_bound"] * scene.reference_speed
     if speed > bound:
         return f"speed {speed:.3g} m/s > speed_bound x reference speed = {bound:.3g} m/s"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import sph
-from sph import params, scenes
+from sph import params, scenes, solver
 from sph.solver import build_system, plan, start
 
 CORE = ["equations.py", "integrator.py", "neighbours.py", "solver.py", "measure.py", "io.py",
@@ -54,7 +54,7 @@ def test_scenes_build_only_what_they_need(scene, dim, walls):
         assert np.all(built.wall_distance > 0)
         # the wall surface (position minus distance along the normal) has no fluid behind it
         surface = built.wall_position - built.wall_distance[:, None] * normal
-        assert not built.escaped(surface - 1e-12 * normal)
+        assert not built.escaped(surface - 1e-12 * normal).any()
 
 
 def test_pipe_wall_data_describes_the_cylinder():
@@ -89,3 +89,13 @@ def test_walls_false_measures_against_uniform_acceleration():
     assert ds.attrs["status"] == "completed"
     assert "u = F t" in ds.attrs["exact_solution"]
     assert float(ds.error_l2.max()) < 1e-6
+
+
+def test_a_particle_through_a_wall_is_a_divergence_that_says_where():
+    info = plan(dict(scene="pipe", particles_across=8, length_ratio=0))
+    system, scene = solver.build_system(info)
+    assert solver._divergence(system, scene, info["params"], info) == ""
+    system.pos[5, 1:] = [1e-3, 2e-3]  # beyond the 0.5 mm radius
+    reason = solver._divergence(system, scene, info["params"], info)
+    assert reason.startswith("fluid particle crossed a wall (1 outside")
+    assert "0.001, 0.002) m" in reason

@@ -51,7 +51,7 @@ class Scene:
     exact_velocity: ExactVelocity | None  # None: no exact solution, see no_exact_reason
     exact_source: str
     profile: Profile | None
-    escaped: Callable[[np.ndarray], bool] | None  # did a fluid particle leave the domain?
+    escaped: Callable[[np.ndarray], np.ndarray] | None  # which fluid particles left the domain
     sizes: dict  # dx, h, particles_across, ... (become netCDF attributes)
     wall_curvature: np.ndarray | None = None  # (n_wall,) 1/m, concave towards the fluid; None = flat
     wall_axis: np.ndarray | None = None  # (n_wall, dim) along which a curved wall is flat

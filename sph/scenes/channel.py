@@ -67,7 +67,7 @@ def profile(p: dict, g: dict) -> Profile:
 
 
 def escaped(d: float):
-    return lambda pos: bool(np.any(np.abs(pos[:, 1]) > d))
+    return lambda pos: np.abs(pos[:, 1]) > d
 
 
 def assemble(p: dict, g: dict, wall: dict) -> dict:

@@ -216,7 +216,7 @@ def build(p: dict, duct: Duct, g: dict) -> Scene:
         "one diameter from the inlet and outlet" if exact else "", no_exact_reason=reason,
         profile=Profile("r", "profile bin centre, distance from the axis", transverse,
                         np.linspace(0.0, radius, bins + 1)),
-        escaped=lambda pos: bool(np.any(transverse(pos) > radius)), sizes=sizes,
+        escaped=lambda pos: transverse(pos) > radius, sizes=sizes,
         initial_velocity=initial_velocity, initial_pressure=initial_pressure, open_ends=ends,
         measured=measured, centreline_halfwidth=dx,
         axial=Profile("x", "bin centre along the duct, from the inlet", lambda pos: pos[:, 0],

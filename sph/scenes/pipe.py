@@ -165,7 +165,7 @@ def build(p: dict) -> Scene:
         wall_axis=np.tile([1.0, 0.0, 0.0], (len(wall), 1)),
         body_force=g["body_force"], reference_speed=v_ref, exact_velocity=exact,
         exact_source=source, profile=profile,
-        escaped=lambda pos: bool(np.any(pos[:, 1] ** 2 + pos[:, 2] ** 2 > radius**2)),
+        escaped=lambda pos: pos[:, 1] ** 2 + pos[:, 2] ** 2 > radius**2,
         sizes={key: g[key] for key in ("dx", "h", "support_radius", "particles_across",
                                        "particles_along", "segment_length", "wall_layers")},
         **measured)
