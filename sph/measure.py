@@ -76,7 +76,8 @@ def _open_measures(system, scene) -> dict:
     bins = len(edges) - 1
     which = np.searchsorted(edges, x, side="right") - 1
     inside = fluid & (which >= 0) & (which < bins)
-    axis = inside & (np.abs(ends.transverse(pos)) < scene.centreline_halfwidth)
+    distance = ends.transverse(pos)
+    axis = inside & (np.abs(distance) < scene.centreline_halfwidth)
 
     def mean(values, mask):
         count = np.bincount(which[mask], minlength=bins)
@@ -86,8 +87,8 @@ def _open_measures(system, scene) -> dict:
     record["centreline_along_x"] = mean(vel[:, 0], axis)
     radius = scene.profile.edges[-1]
     record["development_along_x"] = development_ratio(
-        which, bins, ends.transverse(pos), vel[:, 0], mass / rho, radius, inside, axis)
-    offset = ends.transverse(pos)[axis]
+        which, bins, distance, vel[:, 0], mass / rho, radius, inside, axis)
+    offset = distance[axis]
     record["centreline_offset2"] = float(np.mean(offset**2)) if offset.size else np.nan
     record["pressure_along_x"] = mean(pressure, inside)
     record["axial_centres"] = 0.5 * (edges[1:] + edges[:-1])

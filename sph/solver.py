@@ -214,8 +214,7 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         shift_diffusivity=info["shift_diffusivity"],
         delta=info["density_diffusion_delta"],
         dx=scene.sizes["dx"], antuono=info["density_diffusion_antuono"],
-        smoothing_c=kernels.smoothing_coefficient(kernel.code, h, kernel.support, dim)
-        if info["smoothing_correction_on"] else 0.0, driving=scene.driving,
+        smoothing_c=smoothing_coefficient(p, info, kernel), driving=scene.driving,
         open_ends=scene.open_ends)
     return system, scene
 

@@ -251,8 +251,8 @@ def summary(records: list, duct: Duct, radius: float) -> dict:
     its own flux) averaged over the last STEADY_SHARE of the outputs (a disordered flow's
     line is noisy). In an incompressible flow, whose flux is the same along the duct,
     this is the criterion against one flow rate. Beside it, the mean ratio two to one
-    diameters before the outlet (1 where the discrete flow has developed there), and the
-    developed centre-line speed of the flow rate at mid-length (for the figures)."""
+    diameters before the outlet (1 where the discrete flow has developed there), and, for
+    the reader, the developed centre-line speed of the mean mid-length flow rate."""
     if not records or "development_along_x" not in records[-1]:
         return {}
     last = records[-max(1, int(round(STEADY_SHARE * len(records)))):]
