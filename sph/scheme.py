@@ -21,7 +21,8 @@ of the same case run to t2.
   pressure field (the kernel sum of the positions cannot hold it); summation else;
 * walls: rows slide along them in every walled flow, so a walled flow gets the tensor
   form of the Laplacian correction (2D) and the kernel's background pressure;
-* the viscous smoothing correction L_h - c L_h^2 (fluid pairs only): in every flow (it was
+* the viscous smoothing correction L_h - c L_h^2 (fluid pairs only, faded out within a
+  support of a wall, where their sum is one-sided: equations.wall_taper): in every flow (it was
   on for the vortex only). Its step is the explicit viscous limit over 1 + c / (f_k 0.125
   h^2), the growth of the operator's spectral radius at the kernel's default dt_factor f_k
   (sph.integrator.viscous_stiffening; without it cubic and Wendland diverge at their

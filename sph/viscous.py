@@ -106,9 +106,9 @@ STAGE_PASS_COST = 0.1
 #: wall pairs at [offsets[a + 1] - wall_count[a] : offsets[a + 1]] (slots of the Verlet
 #: list's row), with the wall model's alpha, gamma there; wall_diag, wall_const and
 #: wall_source (dim x dim, times the body force) the wall pairs folded in; bound the
-#: Gershgorin row bound
+#: Gershgorin row bound; taper the smoothing correction's weight (equations.wall_taper)
 Operator = namedtuple("Operator", "fluid_count wall_count index coef alpha gamma wall_diag "
-                      "wall_const wall_source bound")
+                      "wall_const wall_source bound taper")
 
 
 @functools.lru_cache(maxsize=None)
@@ -259,6 +259,7 @@ def pressure_and_operator(particles, pairs, walls, smoothing, model, rates, oper
     coef = operator.coef
     wall_alpha = operator.alpha
     wall_gamma = operator.gamma
+    taper = operator.taper
     norm = kernel_norm(smoothing.sigma, h, periods) / h
     inv_h = 1.0 / h
     inv_nu = 1.0 / nu
@@ -269,6 +270,7 @@ def pressure_and_operator(particles, pairs, walls, smoothing, model, rates, oper
         ay = 0.0
         az = 0.0
         second_moment = 0.0
+        fluid_moment = 0.0
         ua = vel[a, 0]
         va = vel[a, 1]
         wa = third(vel, a, periods)
@@ -294,6 +296,8 @@ def pressure_and_operator(particles, pairs, walls, smoothing, model, rates, oper
             mb = mass[b]
             moment_term = mb * inv_rho[b] * smoothed * r2
             second_moment -= moment_term
+            if b < n_fluid:
+                fluid_moment -= moment_term
             if tensor_on and r2 > 0.0:
                 inv_r2 = 1.0 / r2
                 xx, xy, yy = rx * rx * inv_r2, rx * ry * inv_r2, ry * ry * inv_r2
@@ -373,6 +377,7 @@ def pressure_and_operator(particles, pairs, walls, smoothing, model, rates, oper
         if assemble:
             fluid_count[a] = nf
             wall_count[a] = nw
+            taper[a] = equations.wall_taper(fluid_moment / second_moment)
         if tensor_on:
             equations.tensor_from_moments(t0, t1, t2, t3, t4, a, tensor_out)
         else:
@@ -570,9 +575,10 @@ def rkl2_superstep(vel, n_fluid, offsets, operator, force, pressure, tau, mu, nu
         for a in prange(n_fluid):
             if smooth > 0.0:
                 s0, s1, s2 = _smoothing(f, a, offsets, fluid_count, index, coef, three)
-                r0 = f[a, 0] - smooth * s0
-                r1 = f[a, 1] - smooth * s1
-                r2 = f[a, 2] - smooth * s2 if three else 0.0
+                weight = smooth * operator.taper[a]
+                r0 = f[a, 0] - weight * s0
+                r1 = f[a, 1] - weight * s1
+                r2 = f[a, 2] - weight * s2 if three else 0.0
             else:
                 v0, v1, v2 = _viscous(prev1, a, offsets, fluid_count, index, coef, wall_diag,
                                       three)
@@ -633,8 +639,9 @@ def operator_rate(vel, n_fluid, offsets, operator, force, pressure, smooth, f, o
         if smooth > 0.0:
             s0, s1, s2 = _smoothing(f, a, offsets, fluid_count, index, coef, three)
         smoothed = (s0, s1, s2)
+        weight = smooth * operator.taper[a]
         for c in range(dim):
-            out[a, c] = f[a, c] - smooth * smoothed[c] + force[c] + pressure[a, c]
+            out[a, c] = f[a, c] - weight * smoothed[c] + force[c] + pressure[a, c]
 
 
 class SplitSystem(System):
@@ -666,7 +673,7 @@ class SplitSystem(System):
             op = Operator(np.zeros(n, np.int64), np.zeros(n, np.int64),
                           np.zeros(entries, np.int32), np.zeros(entries), np.zeros(entries),
                           np.zeros(entries), np.zeros(n), np.zeros((n, dim)),
-                          np.zeros((n, dim * dim)), np.zeros(n))
+                          np.zeros((n, dim * dim)), np.zeros(n), np.ones(n))
             self.operator = op
         return op
 

@@ -9,7 +9,7 @@ import pytest
 
 import sph
 from sph import budget, solver, viscous
-from sph.params import ParameterError
+from sph.params import ParameterError, defaults
 
 SHORT = dict(kernel="quintic", length_ratio=0, output_interval=0.05)
 
@@ -119,13 +119,20 @@ def test_stable_far_beyond_the_explicit_limit():
 
 
 def test_default_agrees_with_the_explicit_scheme():
-    """A short start-up run: auto (rkl2 here) within 10 % of the explicit scheme's error,
-    final and time-averaged, in far fewer force passes."""
+    """A short start-up run: auto (rkl2 here) within 25 % of the explicit scheme's error,
+    final and time-averaged, in far fewer force passes, and the difference is rkl2's time
+    error: it falls more than 2.5x when dt_accuracy halves. Measured: 2.2e-5 of error_l2
+    (21 % of the explicit 1.05e-4; 1.8e-5 of 1.9e-4 before the smoothing correction's
+    wall taper lowered the space error), then 7.1e-6, then 4.8e-7 at a quarter."""
     case = dict(SHORT, particles_across=16, t_end=0.25, output_interval=0.01)
     auto, explicit = sph.run(case), sph.run(dict(case, viscous_integrator="explicit"))
+    finer = sph.run(dict(case, dt_accuracy=defaults()["dt_accuracy"] / 2))
     assert auto.attrs["viscous_integrator_applied"] == "rkl2"
     for values in (lambda ds: ds.error_l2.values[-1], lambda ds: ds.error_l2.values.mean()):
-        assert abs(values(auto) - values(explicit)) <= 0.1 * values(explicit)
+        assert abs(values(auto) - values(explicit)) <= 0.25 * values(explicit)
+    final = {name: abs(ds.error_l2.values[-1] - explicit.error_l2.values[-1])
+             for name, ds in (("auto", auto), ("finer", finer))}
+    assert final["finer"] < final["auto"] / 2.5, final
     assert auto.attrs["pair_passes"] < 0.25 * explicit.attrs["pair_passes"]
 
 
