@@ -384,7 +384,7 @@ def monaghan_viscosity(vr, r2, h, alpha, c0, rho_a, rho_b):
 
 @njit(cache=True, inline="always")
 def wall_taper(fluid_share):
-    """The smoothing correction's weight for a particle whose kernel moment is
+    """The smoothing correction's weight at a particle whose kernel moment is
     ``fluid_share`` fluid (1 in the bulk, about 1/2 at a wall): the fluid-pair L_h f is
     one-sided next to a wall, an O(h) error there, so the correction fades out over the
     support: (2 s - 1)^2, clipped to [0, 1]."""
@@ -422,8 +422,13 @@ def accelerations(particles, pairs, walls, smoothing, model, correction, rates, 
     the symbol -k^2 (1 - c k^2 + O(h^4)), so L = L_h - c L_h^2 to fourth order; the viscous
     acceleration gets -c w_a L_h(f) with f = nu L_h u of an earlier pass (``viscous_prev``),
     and this pass's nu L_h u goes to rates.viscous; w_a = wall_taper of the fluid share of
-    a's kernel moment, 1 away from walls (measured, Womersley alpha 4, 20 across, error_l2
-    0.13 % against 0.26 % untapered in the pipe, 0.065 % against 0.13 % in the channel).
+    a's kernel moment, 1 away from walls. Measured (Womersley alpha 4, rkl2), untapered ->
+    tapered: error_l2 pipe 20 across 0.080 -> 0.050 %, 12 across 0.29 -> 0.19 %, channel 10
+    across 0.92 -> 0.63 %, 20 across 0.156 -> 0.096 %. Its price: near a wall the pair sum
+    no longer cancels, a small net force, which the momentum balance's wall stress reads
+    as 0.5 degrees more phase lag at 10 across (none left at 40). Tapering the field
+    instead (L_h(w f)) or the pair (w_a + w_b)/2 conserves momentum but measured worse than
+    no taper (channel 20 across 0.37 and 0.19 %).
     Accelerating walls (``wall_acceleration``, per wall particle, of a time-dependent
     driving): at a wall surface moving with acceleration a_w the momentum balance is
     nu lap u = a_w - F, so the quadratic wall model takes F - a_w where a wall at constant

@@ -205,19 +205,24 @@ def test_flux_phase_within_the_bound_the_velocity_error_sets(oscillating_channel
 
 def test_wall_shear_stress_from_the_momentum_balance(oscillating_channel):
     """The mean wall stress from the force pass (A/P)(F - <a_x>) against the exact -nu du/dn:
-    measured +0.017 % / -0.40 degrees at 20 across (the Stokes layer delta = 3.5 dx), and
-    -1.09 % / -0.47 degrees at 10 (delta = 1.8 dx; -0.035 % there before the smoothing
-    correction was on in walled flows, which under-resolves the layer's wall stress at
-    that resolution while it halves error_l2): 0.5 % at 20 across, 1.5 % at 10, and
-    falling with resolution."""
-    bounds = {10: 1.5e-2, 20: 5e-3}
+    measured +0.075 % / -0.48 degrees at 20 across (the Stokes layer delta = 3.5 dx), and
+    -0.98 % / -1.03 degrees at 10 (delta = 1.8 dx). At 10 across the smoothing correction
+    costs amplitude (-0.035 % without it) and its wall taper phase (-0.47 degrees
+    untapered: the tapered pair sum is a small net force, which this balance reads as
+    wall stress), while both lower error_l2 1.5x each; the phase settles at about -0.5
+    degrees from 20 across on, tapered or not (-0.51 / -0.53 at 40, rkl2). Bounds:
+    amplitude 0.5 % at 20 across and 1.5 % at 10, falling with resolution; phase 0.6
+    degrees at 20 across and 1.5 at 10; every output of the last period within 2 % of the
+    exact amplitude at 20 across and 3 % at 10 (measured 2.04 %: a 1-degree lag alone is
+    1.75 %)."""
+    bounds = {10: (1.5e-2, 1.5, 0.03), 20: (5e-3, 0.6, 0.02)}
     for n, ds in oscillating_channel.items():
-        assert abs(ds.attrs["wall_shear_stress_amplitude_error"]) < bounds[n], n
-        assert abs(ds.attrs["wall_shear_stress_phase_error"]) < 0.5, n
-        # and over every output of the last period, against the exact amplitude
+        amplitude, phase, each = bounds[n]
+        assert abs(ds.attrs["wall_shear_stress_amplitude_error"]) < amplitude, n
+        assert abs(ds.attrs["wall_shear_stress_phase_error"]) < phase, n
         last = last_period(ds)
         deviation = np.abs(ds.wall_shear_stress - ds.wall_shear_stress_exact).values[last]
-        assert deviation.max() < 0.02 * ds.attrs["wall_shear_stress_amplitude_exact"], n
+        assert deviation.max() < each * ds.attrs["wall_shear_stress_amplitude_exact"], n
     coarse, fine = (abs(oscillating_channel[n].attrs["wall_shear_stress_amplitude_error"])
                     for n in (10, 20))
     assert fine < coarse / 4
@@ -236,12 +241,16 @@ def test_flux_against_the_exact_flow_through_the_same_quadrature(oscillating_cha
 
 def test_womersley_pipe_converges():
     """3D pipe, alpha = 4, default driving F_o / F_s = 1, 8 and 12 across (about 2 and 5 s):
-    second order, and the flux follows the exact amplitude and phase."""
+    second order, and the flux follows the exact amplitude and phase. The amplitude
+    against the exact flow through the particles' own quadrature (measured -1.06 % and
+    -0.18 %): against the analytic flux it carries that quadrature's O(dx^2) bias, +2.9 %
+    at 8 across, which the physics error offset (+0.93 % before the smoothing
+    correction's wall taper, +1.88 % after)."""
     errors = {}
     for n in (8, 12):
         ds = run(scene="pipe", particles_across=n, **ALPHA4)
         errors[n] = ds.attrs["error_l2_last_period"]
-        assert abs(ds.attrs["flux_amplitude_error"]) < 0.01, n
+        assert abs(ds.attrs["flux_amplitude_error_sampled"]) < 0.015, n
         assert abs(ds.attrs["flux_phase_error"]) < 1.0, n
     assert errors[12] <= errors[8] / 1.5**1.8, errors
 
