@@ -5,10 +5,14 @@ the open ends over many flow-through times and their cost against the periodic s
 Every number comes from the case files (sph.scenes.open_flow, sph.open_ends): the steady
 flow rate is the mean of the mid-length flow rate over the last quarter of the outputs, the
 development length the 99 % point of the development ratio (the centre line against the
-developed speed of the local flux) averaged over the same outputs.
+developed speed of the local flux) averaged over the same outputs. Beside Durst et al.'s
+correlation, the development length of the flat-inlet Navier-Stokes solution at the same
+Re (sph.study.entrance_reference): the correlation is a fit of such solutions, a few
+percent from them where it blends its limits.
 """
 from __future__ import annotations
 
+from functools import lru_cache
 from pathlib import Path
 from typing import Mapping
 
@@ -17,6 +21,7 @@ import pandas as pd
 
 from ..scenes import module as scene_module
 from ..scenes.open_flow import STEADY_SHARE  # the share of the outputs the steady means take
+from . import entrance_reference
 from .tables import load_case
 
 OPEN_SCENES = ("open_channel", "open_pipe")
@@ -27,6 +32,21 @@ TARGETS = {"flow_rate": 0.01, "pressure_along_x": 0.01, "start_up": 0.01, "entra
 def _mean_factor(scene: str) -> float:
     """Mean speed / centre-line speed of the scene's developed flow (its Duct)."""
     return scene_module(scene).DUCT.mean_factor
+
+
+def _axisymmetric(scene: str) -> bool:
+    return scene_module(scene).DUCT.dim == 3
+
+
+@lru_cache(maxsize=None)
+def _flat_inlet(reynolds: float, axisymmetric: bool) -> entrance_reference.Development:
+    return entrance_reference.development(reynolds, axisymmetric)
+
+
+def flat_inlet(scene: str, reynolds: float) -> entrance_reference.Development:
+    """The flat-inlet Navier-Stokes development of the scene's duct at ``reynolds``
+    (cached: several resolutions share one)."""
+    return _flat_inlet(float(f"{reynolds:.10g}"), _axisymmetric(scene))
 
 
 def _last(values: np.ndarray) -> np.ndarray:
@@ -77,9 +97,14 @@ def case_row(ds, case: str) -> dict:
         row["steady_error_l2"] = float(np.nanmax(_last(ds.error_l2.values)))
     else:
         durst = float(a["durst_entrance_length"])
-        row.update(entrance_length_over_d=float(a["entrance_length"]) / diameter,
+        reference = flat_inlet(row["scene"], row["reynolds"]).length_over_d()
+        measured = float(a["entrance_length"]) / diameter
+        row.update(entrance_length_over_d=measured,
                    durst_over_d=durst / diameter,
                    entrance_length_error=float(a["entrance_length"]) / durst - 1,
+                   flat_inlet_over_d=reference,
+                   flat_inlet_error=measured / reference - 1,
+                   durst_against_flat_inlet=durst / diameter / reference - 1,
                    downstream_deficit=float(a.get("development_downstream", np.nan)) - 1)
     return row
 
@@ -111,8 +136,8 @@ def hagen_poiseuille(table: pd.DataFrame) -> pd.DataFrame:
 
 def entrance_lengths(table: pd.DataFrame) -> pd.DataFrame:
     columns = ["scene", "reynolds", "particles_across", "entrance_length_over_d", "durst_over_d",
-               "entrance_length_error", "downstream_deficit",
-               "flow_rate_error"]
+               "entrance_length_error", "flat_inlet_over_d", "flat_inlet_error",
+               "durst_against_flat_inlet", "downstream_deficit", "flow_rate_error"]
     rows = table[(table.get("inlet") == "plug") & (table.status == "completed")]
     return rows[[c for c in columns if c in rows]].sort_values(["scene", "reynolds", "particles_across"])
 
@@ -142,7 +167,9 @@ def sentence(table: pd.DataFrame) -> str:
     entrance = entrance_lengths(table)
     if len(entrance):
         finest = entrance.loc[entrance.groupby(["scene", "reynolds"]).particles_across.idxmax()]
-        text = ", ".join(f"{r.scene} Re {r.reynolds:.3g}: {100 * r.entrance_length_error:+.2g} %"
+        text = ", ".join(f"{r.scene} Re {r.reynolds:.3g}: {100 * r.entrance_length_error:+.2g} % "
+                         f"({100 * r.flat_inlet_error:+.2g} % against the flat-inlet Navier-Stokes "
+                         f"solution; the correlation is {100 * r.durst_against_flat_inlet:+.2g} % from it)"
                          for r in finest.itertuples())
         parts.append(f"the development length against Durst et al. 2005 at the finest "
                      f"resolution (target 5 %): {text}")
@@ -157,10 +184,16 @@ def _plt():
 def centreline_figure(case_files: Mapping[str, str | Path], table: pd.DataFrame):
     """The development ratio (centre-line speed over the developed one of the local flux)
     along x and x / (D Re) for each plug case: where the periodic segment (the developed
-    flow) is enough, with Durst et al.'s L_e marked."""
+    flow) is enough, with Durst et al.'s L_e marked and the flat-inlet Navier-Stokes
+    solution at each Re dashed."""
     plt = _plt()
     rows = table[(table.get("inlet") == "plug") & (table.status == "completed")]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for (scene, reynolds), _ in rows.groupby(["scene", "reynolds"]):
+        reference = flat_inlet(scene, reynolds)
+        label = f"{scene} Re {reynolds:.3g}, flat-inlet Navier-Stokes"
+        axes[0].plot(reference.x_over_d, reference.ratio, "k--", lw=0.8, label=label)
+        axes[1].semilogy(reference.x_over_d / reynolds, np.abs(1 - reference.ratio), "k--", lw=0.8)
     for row in rows.itertuples():
         ds = load_case(case_files[row.case])
         line = np.nanmean(_last(ds.development_along_x.values), axis=0)
@@ -172,6 +205,7 @@ def centreline_figure(case_files: Mapping[str, str | Path], table: pd.DataFrame)
     axes[0].axhline(0.99, color="k", lw=0.5)
     axes[0].set(xlabel="x / D", ylabel="u_centre / u_developed", title="development from a plug inflow (Durst L_e dotted)")
     axes[1].axhline(0.01, color="k", lw=0.5)
+    axes[1].set_ylim(bottom=1e-4)
     axes[1].set(xlabel="x / (D Re)", ylabel="|1 - u_centre / u_developed|", title="how far the profile is from developed")
     axes[0].legend(fontsize=7)
     return fig
