@@ -394,6 +394,19 @@ def wall_taper(fluid_share):
     return w * w if w < 1.0 else 1.0
 
 
+@njit(cache=True, inline="always")
+def wall_convergence(ua, va, wa, rx, ry, rz, w, walls, periods):
+    """(v_a - v_w) . r_aw of the continuity equation's wall term, v_w the wall surface's
+    normal velocity only (see accelerations)."""
+    nx = walls.normal[w, 0]
+    ny = walls.normal[w, 1]
+    nz = third(walls.normal, w, periods)
+    normal_speed = (walls.velocity[w, 0] * nx + walls.velocity[w, 1] * ny
+                    + third(walls.velocity, w, periods) * nz)
+    return ((ua - normal_speed * nx) * rx + (va - normal_speed * ny) * ry
+            + (wa - normal_speed * nz) * rz)
+
+
 @njit(parallel=True, cache=True, fastmath=PAIR_MATH)
 def accelerations(particles, pairs, walls, smoothing, model, correction, rates, drho=None,
                   tensor=None, viscous_prev=None, grad_rho_prev=None, wall_acceleration=None):
@@ -434,7 +447,10 @@ def accelerations(particles, pairs, walls, smoothing, model, correction, rates, 
     nu lap u = a_w - F, so the quadratic wall model takes F - a_w where a wall at constant
     velocity takes F (wall_difference).
     Continuity (``drho``): drho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab (Monaghan 1992),
-    a wall neighbour moving with its wall surface (Adami et al. 2012), plus
+    a wall neighbour moving with its wall surface's normal velocity (Adami et al. 2012;
+    sliding carries no mass across a wall, and a jump in a wall's sliding speed, beside an
+    open duct's inlet buffer, would be a source: measured, channel Re 10, 20 across, the
+    mid-length flow rate +5.6 % of the inflow's with the full wall velocity), plus
     model.diffusion_scale (= 2 delta h c0) x sum_b V_b (rho_a - rho_b) r_ab . grad_a W_ab / r^2
     over fluid neighbours (Molteni & Colagrossi 2009, eq. 9); with ``grad_rho_prev`` the
     density difference is Antuono et al. 2010's (CPC 181, eq. 5), rho_a - rho_b -
@@ -561,10 +577,8 @@ def accelerations(particles, pairs, walls, smoothing, model, correction, rates, 
                                                     + third(grad_rho_prev, b, periods)) * rz)
                         diffusion += mb * inv_rho[b] * difference * dw
                 else:
-                    w = b - n_fluid
-                    rate += mb * dw * ((ua - walls.velocity[w, 0]) * rx
-                                       + (va - walls.velocity[w, 1]) * ry
-                                       + (wa - third(walls.velocity, w, periods)) * rz)
+                    rate += mb * dw * wall_convergence(ua, va, wa, rx, ry, rz, b - n_fluid,
+                                                       walls, periods)
             pressure = -mb * (pa + p_over_rho2[b]) * dwdr * inv_r
             viscous = mb * scale * nu * (inv_rho_a + inv_rho[b]) * smoothed
             ax += pressure * rx + viscous * vx

@@ -6,7 +6,12 @@ outlet plane x_out take part in every sum of the loops like any fluid particle; 
 ends prescribe replaces their state:
 
 * a velocity inlet (``plug`` or ``profile``): the inlet buffer moves at the inflow
-  velocity u_in(y); its pressure is the fluid's next to the inlet (zero normal gradient);
+  velocity u_in(y), and so do the walls beside it (sph.scenes.open_flow); its pressure is
+  the fluid's next to the inlet (zero normal gradient), per bin across the duct as in
+  Tafuni et al.'s per-particle extrapolation (one value for the whole section was a
+  push along the axis and a brake at the walls next to the plane, where the entering
+  plug's pressure varies across: measured, channel Re 10, 20 across, development length
+  -8.7 -> -7.7 % of Durst et al.'s);
 * a pressure end (the ``pressure`` inlet, and every outlet): the buffer holds its pressure
   (the density of that pressure), and its velocity is the fluid's next to the plane (zero
   normal gradient, per bin across the duct);
@@ -107,7 +112,8 @@ class OpenEnds:
         in which the pressure gradient of the fluid beside it is one-sided (measured: 10
         across, the fluid's drop 8 % short of dp). p_plane is the prescribed pressure at a
         pressure end, the fitted one at a velocity inlet (zero normal gradient of the
-        pressure's deviation from linear)."""
+        pressure's deviation from linear; per transverse bin, with the slope of the whole
+        section)."""
         n = system.n_fluid
         x, rho = system.pos[:n, 0], system.rho[:n]
         for kind, plane, side, prescribed in (
@@ -117,7 +123,10 @@ class OpenEnds:
             if not mask.any():
                 continue
             intercept, slope = self._pressure_fit(system.p[:n], x, plane, side)
-            at_plane = intercept if prescribed is None else prescribed
+            if prescribed is None:
+                at_plane = self._intercepts(system.p[:n], system.pos[:n], plane, side, slope, mask)
+            else:
+                at_plane = prescribed
             pressure = at_plane + slope * (x[mask] - plane)
             rho[mask] = densities(pressure, system.rho0, system.c0, system.gamma, system.tait)
             self._held[kind] = (mask, rho[mask].copy())
@@ -164,6 +173,21 @@ class OpenEnds:
         spread = np.mean((offset - mean_x) ** 2)
         slope = float(np.mean((offset - mean_x) * (values - mean_p)) / spread) if spread > 0 else 0.0
         return float(mean_p - slope * mean_x), slope
+
+    def _intercepts(self, pressure, pos, plane, side, slope, mask) -> np.ndarray:
+        """At the masked buffer particles, the plane's pressure of their transverse bin:
+        the mean of p - g (x - plane) over the bin's fluid within two slabs of the plane."""
+        x = pos[:, 0]
+        distance = side * (x - plane)
+        near = (self.kind == FLUID) & (distance >= 0) & (distance <= 2 * self.slab)
+        values = pressure - slope * (x - plane)
+        bins = len(self.edges) - 1
+        where = np.clip(np.searchsorted(self.edges, self.transverse(pos), side="right") - 1, 0, bins - 1)
+        count = np.bincount(where[near], minlength=bins)
+        total = np.bincount(where[near], values[near], minlength=bins)
+        fallback = float(values[near].mean()) if near.any() else 0.0
+        mean = np.divide(total, count, out=np.full(bins, fallback), where=count > 0)
+        return mean[where[mask]]
 
     def hold_shift(self, shift_velocity, shift_du, shift_drho) -> None:
         """Buffer particles are not shifted: their state is the ends' (a truncated support

@@ -326,10 +326,8 @@ def pressure_and_operator(particles, pairs, walls, smoothing, model, rates, oper
                                                     + third(grad_rho_prev, b, periods)) * rz)
                         diffusion += mb * inv_rho[b] * difference * dw
                 else:
-                    w = b - n_fluid
-                    rate += mb * dw * ((ua - walls.velocity[w, 0]) * rx
-                                       + (va - walls.velocity[w, 1]) * ry
-                                       + (wa - third(walls.velocity, w, periods)) * rz)
+                    rate += mb * dw * equations.wall_convergence(ua, va, wa, rx, ry, rz, b - n_fluid,
+                                                                 walls, periods)
             pressure = -mb * (pa + p_over_rho2[b]) * dwdr * inv_r
             ax += pressure * rx
             ay += pressure * ry

@@ -226,3 +226,40 @@ def test_export_writes_each_snapshot_s_own_particles(pressure_driven, tmp_path):
         assert len(mesh.points) == present.sum()
         np.testing.assert_array_equal(mesh.point_data["kind"], kinds[index][present])
         assert np.isfinite(mesh.points).all()
+
+
+def test_a_wall_sliding_carries_no_mass_across_it():
+    """The continuity equation sees a wall's normal velocity only (sph.equations): fluid at
+    rest beside a wall whose halves slide at different speeds (as beside an inlet buffer)
+    keeps its density exactly, where the full wall velocity gave a rate of order rho U / h
+    by the jump (no density diffusion: it would act on the kernel sum's own unevenness
+    next to the walls). Positive control: a wall moving into the fluid does compress it."""
+    info = solver.plan(dict(scene="couette", particles_across=10, density_method="continuity",
+                            density_diffusion=0.0, t_end=0.01, output_interval=0.01))
+    system, _ = solver.build_system(info)
+    system.vel[:] = 0.0
+    system.vforce[:] = 0.0  # the velocity the force pass sees
+    x = system.pos[system.n_fluid:, 0]
+    system.wall_velocity[:] = 0.0
+    system.wall_velocity[x < np.median(x), 0] = 1e-2
+    system.update_neighbours()
+    system.compute_forces()
+    assert np.abs(system.drho[: system.n_fluid]).max() == 0.0
+    system.wall_velocity[:] = -1e-2 * system.wall_normal  # into the fluid
+    system.compute_forces()
+    assert system.drho[: system.n_fluid].max() > 0.0
+
+
+def test_walls_beside_a_velocity_inlet_move_with_the_inflow():
+    """Upstream of the inlet plane the problem's boundary is the inflow (sph.scenes.open_flow):
+    the walls beside the inlet buffer slide at the plug's speed (a parabolic inflow's is 0
+    there), those downstream of the plane are at rest; a pressure inlet's walls rest."""
+    from sph import scenes
+
+    for inlet, speed in (("plug", 1.0e-2), ("profile", 0.0), ("pressure", 0.0)):
+        info = solver.plan(channel(inlet=inlet, v0=1.5e-2, t_end=0.01, output_interval=0.01))
+        scene = scenes.build(info["params"])
+        upstream = scene.wall_position[:, 0] < 0.0
+        np.testing.assert_allclose(scene.wall_velocity[upstream, 0], speed, rtol=1e-12)
+        assert not scene.wall_velocity[~upstream].any()
+        assert not scene.wall_velocity[:, 1:].any()

@@ -191,9 +191,19 @@ def build(p: dict, duct: Duct, g: dict) -> Scene:
         reason = (f"inlet {p['inlet']}: a developing flow; its development length is measured "
                   "against Durst et al. 2005 (entrance_length)")
     initial_velocity = np.zeros_like(position)
+    wall_velocity = np.zeros_like(wall_position)
     if p["inlet"] != "pressure":  # the inflow fills the duct at t = 0: an inflow started
         # against fluid at rest is a water hammer, dp = rho c0 U (density 7 % at Re 50)
         initial_velocity[:, 0] = inflow(position)
+        # The walls beside the inlet buffer are there for the kernel's support only: the
+        # problem's walls start at the inlet plane, upstream of which the inflow holds. At
+        # rest, the buffer's plug sliding along them was a drag on the fluid by the corner
+        # of order mu U per wall at any resolution (measured, channel Re 10, 20 across,
+        # with the two changes of sph.open_ends and the wall term of the continuity
+        # equation: development length -9.7 -> -7.7 % of Durst et al.'s, mid-length flow
+        # rate -1.4 -> -0.4 % of the inflow's)
+        upstream = wall_position[:, 0] < ends.x_in
+        wall_velocity[upstream, 0] = np.maximum(inflow(wall_position[upstream]), 0.0)
     sizes = {key: g[key] for key in ("dx", "h", "support_radius", "particles_across",
                                      "particles_along", "segment_length", "wall_layers",
                                      "buffer_columns", "buffer_depth_m", "open_capacity")}
@@ -208,7 +218,7 @@ def build(p: dict, duct: Duct, g: dict) -> Scene:
             wall["volume"], (len(wall["points"]),)), count), dx, g["h"], duct.dim),
         wall_normal=np.column_stack([zeros, np.tile(wall["normals"], (count, 1))]),
         wall_distance=np.tile(wall["distances"], count),
-        wall_velocity=np.zeros_like(wall_position),
+        wall_velocity=wall_velocity,
         wall_curvature=np.tile(wall["curvature"], count),
         wall_axis=np.tile(np.eye(duct.dim)[0] * (wall["curvature"][0] > 0), (len(wall_position), 1)),
         body_force=g["body_force"], reference_speed=v0, exact_velocity=exact,
