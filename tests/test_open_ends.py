@@ -85,7 +85,7 @@ def test_hagen_poiseuille_flow_rate_and_start_up(pressure_driven):
     assert np.nanmax(np.abs(line - linear)) < 0.01 * dp
 
 
-def test_entrance_length_grows_with_reynolds_number():
+def test_entrance_length_grows_with_reynolds_number(tmp_path, monkeypatch):
     """Plug inflow at Re 10 and 50, 10 across: the development length grows with Re (by more
     than half, Durst et al. 2005's ratio being 2.9). No bound against the correlation: at 10
     across the 99 % point moves by tens of percent with the domain's length and the run's
@@ -106,7 +106,21 @@ def test_entrance_length_grows_with_reynolds_number():
         assert ds.particles_inlet.values.min() >= full - 10 * waiting
         lengths[reynolds] = ds.attrs["entrance_length"]
         assert math.isfinite(lengths[reynolds])
+        ds.to_netcdf(tmp_path / f"re{reynolds}.nc")
     assert lengths[50] > 1.5 * lengths[10]
+    # the study's table sets each beside the flat-inlet solution (coarse here, for time):
+    # the whole development line is nearer it than the plug's own deficit (1/3)
+    from sph.study import entrance_reference, open_flow as open_study
+
+    monkeypatch.setattr(entrance_reference, "CELLS_ACROSS", 10)
+    open_study._flat_inlet.cache_clear()
+    table = open_study.entrance_lengths(open_study.case_table(
+        {f"re{re}": tmp_path / f"re{re}.nc" for re in lengths}))
+    open_study._flat_inlet.cache_clear()
+    assert len(table) == 2
+    for row in table.itertuples():
+        assert math.isclose(row.flat_inlet_error, row.entrance_length_over_d / row.flat_inlet_over_d - 1)
+        assert 0 < row.development_line_rms <= row.development_line_error < 1 / 3
 
 
 def test_development_ratio_reads_the_shape_not_the_bulk_speed():

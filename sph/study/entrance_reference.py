@@ -53,17 +53,18 @@ class Development:
 
 
 def development(reynolds: float, axisymmetric: bool, length_over_d: float | None = None,
-                cells_across: int = CELLS_ACROSS) -> Development:
+                cells_across: int | None = None) -> Development:
     """Steady flow from a flat inlet at Re = U D / nu (U the mean speed, D the channel's
     width or the pipe's diameter), in units D = U = 1, over ``length_over_d`` (default:
-    twice Durst et al.'s length plus 2 D, so the outlet is developed)."""
+    twice Durst et al.'s length plus 2 D, so the outlet is developed) with
+    ``cells_across`` cells from the axis to the wall (default CELLS_ACROSS)."""
     if not reynolds > 0:
         raise ValueError(f"reynolds must be > 0, got {reynolds}")
     if length_over_d is None:
         a, b = (0.619, 0.0567) if axisymmetric else (0.631, 0.0442)
         length_over_d = 2 * (a**1.6 + (b * reynolds) ** 1.6) ** (1 / 1.6) + 2
     radius, nu = 0.5, 1.0 / reynolds
-    n = int(cells_across)
+    n = int(CELLS_ACROSS if cells_across is None else cells_across)
     d = radius / n
     nx = int(math.ceil(length_over_d / d))
     centre = (np.arange(n) + 0.5) * d  # u and p rows

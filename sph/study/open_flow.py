@@ -97,14 +97,21 @@ def case_row(ds, case: str) -> dict:
         row["steady_error_l2"] = float(np.nanmax(_last(ds.error_l2.values)))
     else:
         durst = float(a["durst_entrance_length"])
-        reference = flat_inlet(row["scene"], row["reynolds"]).length_over_d()
+        solution = flat_inlet(row["scene"], row["reynolds"])
+        reference = solution.length_over_d()
         measured = float(a["entrance_length"]) / diameter
+        # the whole line against the solution's: its convergence does not hang on where a
+        # nearly flat tail crosses 0.99
+        line = np.nanmean(_last(ds.development_along_x.values), axis=0)
+        deviation = line - np.interp(ds.x.values / diameter, solution.x_over_d, solution.ratio)
         row.update(entrance_length_over_d=measured,
                    durst_over_d=durst / diameter,
                    entrance_length_error=float(a["entrance_length"]) / durst - 1,
                    flat_inlet_over_d=reference,
                    flat_inlet_error=measured / reference - 1,
                    durst_against_flat_inlet=durst / diameter / reference - 1,
+                   development_line_error=float(np.nanmax(np.abs(deviation))),
+                   development_line_rms=float(np.sqrt(np.nanmean(deviation**2))),
                    downstream_deficit=float(a.get("development_downstream", np.nan)) - 1)
     return row
 
@@ -137,7 +144,8 @@ def hagen_poiseuille(table: pd.DataFrame) -> pd.DataFrame:
 def entrance_lengths(table: pd.DataFrame) -> pd.DataFrame:
     columns = ["scene", "reynolds", "particles_across", "entrance_length_over_d", "durst_over_d",
                "entrance_length_error", "flat_inlet_over_d", "flat_inlet_error",
-               "durst_against_flat_inlet", "downstream_deficit", "flow_rate_error"]
+               "durst_against_flat_inlet", "development_line_error", "development_line_rms",
+               "downstream_deficit", "flow_rate_error"]
     rows = table[(table.get("inlet") == "plug") & (table.status == "completed")]
     return rows[[c for c in columns if c in rows]].sort_values(["scene", "reynolds", "particles_across"])
 
