@@ -13,8 +13,6 @@ from __future__ import annotations
 import statistics
 import time
 
-from .solver import build_system, plan, start
-
 REFERENCES = {
     "poiseuille": ("quintic, 80 across, segment of one diameter",
                    dict(kernel="quintic", particles_across=80, length_ratio=1, t_end=0.6)),
@@ -34,6 +32,8 @@ def benchmark(threads: int = 1, repeats: int = 5, steps: int = 200,
     import numba
 
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    from .solver import build_system, plan, start
+
     label, reference = REFERENCES[scene]
     # the force pass's rate: the explicit step is one pass (rkl2 adds its stages)
     info = plan(dict(reference, threads=threads, viscous_integrator="explicit"))

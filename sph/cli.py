@@ -12,7 +12,8 @@ from pathlib import Path
 
 import yaml
 
-from .params import (SCENES, ParameterError, ParameterWarning, describe, json_schema,
+from . import bench
+from .params import (ParameterError, ParameterWarning, describe, json_schema,
                      validate)
 
 
@@ -246,8 +247,9 @@ def main(argv=None) -> int:
     bench_parser.add_argument("--threads", type=int, default=1)
     bench_parser.add_argument("--repeats", type=int, default=5)
     bench_parser.add_argument("--steps", type=int, default=200, help="steps per repeat")
-    bench_parser.add_argument("--scene", default="poiseuille", choices=SCENES,
-                              help="reference case of this scene (default poiseuille)")
+    bench_parser.add_argument("--scene", default="poiseuille", choices=tuple(bench.REFERENCES),
+                              help="reference case of this scene (default poiseuille; the open "
+                              "ducts have none: their steps exchange particles)")
     bench_parser.add_argument("--peer", action="store_true", help="whole channel runs at 30 "
                               "and 60 across beside PySPH's stock poiseuille example")
     bench_parser.add_argument("--time-to-error", action="store_true", help="whole runs of "

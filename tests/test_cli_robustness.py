@@ -216,3 +216,16 @@ def test_t_end_not_a_multiple_of_output_interval_is_refused(tmp_path):
     assert "parameter 't_end'" in result.stderr and "output_interval" in result.stderr
     assert "0.6 or 0.61" in result.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_bench_offers_only_scenes_with_a_reference_case():
+    """An open duct has no bench reference (its steps exchange particles): asked for one,
+    the command refuses it by name with exit 2 instead of an internal failure."""
+    from sph import bench
+
+    result = cli("bench", "--scene", "open_channel")
+    assert result.returncode == 2
+    assert "--scene" in result.stderr and "open_channel" in result.stderr
+    assert "internal failure" not in result.stderr
+    for scene in bench.REFERENCES:
+        assert scene in result.stderr  # the allowed ones are listed
