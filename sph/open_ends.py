@@ -181,8 +181,7 @@ class OpenEnds:
         distance = side * (x - plane)
         near = (self.kind == FLUID) & (distance >= 0) & (distance <= 2 * self.slab)
         values = pressure - slope * (x - plane)
-        bins = len(self.edges) - 1
-        where = np.clip(np.searchsorted(self.edges, self.transverse(pos), side="right") - 1, 0, bins - 1)
+        bins, where = self._transverse_bins(pos)
         count = np.bincount(where[near], minlength=bins)
         total = np.bincount(where[near], values[near], minlength=bins)
         fallback = float(values[near].mean()) if near.any() else 0.0
@@ -285,15 +284,19 @@ class OpenEnds:
                     particles_created=self.created, particles_removed=self.removed,
                     mass_in_domain=mass, mass_balance_error=(mass - expected) / self.initial_mass)
 
+    def _transverse_bins(self, pos) -> tuple[int, np.ndarray]:
+        """The number of bins across the duct and each particle's bin."""
+        bins = len(self.edges) - 1
+        where = np.searchsorted(self.edges, self.transverse(pos), side="right") - 1
+        return bins, np.clip(where, 0, bins - 1)
+
     def _copied(self, values, pos, plane, mask, side) -> np.ndarray:
         """Per transverse bin, the mean of ``values`` ((n,) or (n, k)) over the fluid slab
         next to ``plane`` (downstream of it for side +1, upstream for -1), at the masked
         particles."""
         x = pos[:, 0]
         slab = (self.kind == FLUID) & (side * (x - plane) >= 0) & (side * (x - plane) <= self.slab)
-        bins = len(self.edges) - 1
-        where = np.clip(np.searchsorted(self.edges, self.transverse(pos), side="right") - 1,
-                        0, bins - 1)
+        bins, where = self._transverse_bins(pos)
         columns = values.reshape(len(values), -1)
         count = np.bincount(where[slab], minlength=bins)
         mean = np.zeros((bins, columns.shape[1]))

@@ -21,6 +21,9 @@ import numpy as np
 import scipy.sparse as sparse
 import scipy.sparse.linalg as sparse_linalg
 
+from ..scenes import open_channel, open_pipe
+from ..scenes.open_flow import durst_length, entrance_length
+
 #: cells across the half-section (axis to wall). Measured, L_e from 10 -> 20 -> 40 cells:
 #: channel Re 10 0.8100 -> 0.8019 -> 0.8000 (second order: 40 is within 0.1 % of the
 #: limit), Re 100 4.682 -> 4.669 -> 4.666; pipe Re 10 0.8903 -> 0.8773 -> 0.8742
@@ -42,14 +45,9 @@ class Development:
     iterations: int
 
     def length_over_d(self, fraction: float = 0.99) -> float:
-        """Where the ratio first reaches ``fraction`` (linear between grid faces)."""
-        above = np.flatnonzero(self.ratio >= fraction)
-        if not above.size or above[0] == 0:
-            return math.nan
-        k = above[0]
-        r0, r1 = self.ratio[k - 1], self.ratio[k]
-        return float(self.x_over_d[k - 1] + (fraction - r0) / (r1 - r0)
-                     * (self.x_over_d[k] - self.x_over_d[k - 1]))
+        """Where the ratio first reaches ``fraction``, read as the SPH line is
+        (sph.scenes.open_flow.entrance_length: linear between grid faces)."""
+        return entrance_length(self.x_over_d, self.ratio, 1.0, fraction)
 
 
 def development(reynolds: float, axisymmetric: bool, length_over_d: float | None = None,
@@ -61,8 +59,8 @@ def development(reynolds: float, axisymmetric: bool, length_over_d: float | None
     if not reynolds > 0:
         raise ValueError(f"reynolds must be > 0, got {reynolds}")
     if length_over_d is None:
-        a, b = (0.619, 0.0567) if axisymmetric else (0.631, 0.0442)
-        length_over_d = 2 * (a**1.6 + (b * reynolds) ** 1.6) ** (1 / 1.6) + 2
+        duct = (open_pipe if axisymmetric else open_channel).DUCT
+        length_over_d = 2 * durst_length(duct, reynolds, 1.0) + 2
     radius, nu = 0.5, 1.0 / reynolds
     n = int(CELLS_ACROSS if cells_across is None else cells_across)
     d = radius / n
