@@ -121,6 +121,17 @@ def test_entrance_length_grows_with_reynolds_number(tmp_path, monkeypatch):
     for row in table.itertuples():
         assert math.isclose(row.flat_inlet_error, row.entrance_length_over_d / row.flat_inlet_over_d - 1)
         assert 0 < row.development_line_rms <= row.development_line_error < 1 / 3
+        # against the flow's own developed value the 99 % point moves the way that value
+        # lies from 1: later where the discrete profile's centre line runs above the flux's
+        # parabola, earlier where below
+        shift = row.own_developed_over_d - row.entrance_length_over_d
+        assert math.isfinite(shift) and np.sign(shift) == np.sign(row.downstream_deficit)
+        # the duct carries the inflow: near the outlet the centre line is the plug's developed
+        # one within the 10-across runs' few percent (the extended study's: -1 to -7 %), and
+        # the particles there neither gather nor thin by more than the window's lattice
+        # rows (10 % at this resolution and length)
+        assert abs(row.centreline_against_inflow) < 0.1
+        assert abs(row.downstream_crowding) < 0.1
 
 
 def test_development_ratio_reads_the_shape_not_the_bulk_speed():

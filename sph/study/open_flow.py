@@ -21,6 +21,7 @@ import pandas as pd
 
 from ..scenes import module as scene_module
 from ..scenes.open_flow import STEADY_SHARE  # the share of the outputs the steady means take
+from ..scenes.open_flow import entrance_length
 from . import entrance_reference
 from .tables import load_case
 
@@ -113,7 +114,39 @@ def case_row(ds, case: str) -> dict:
                    development_line_error=float(np.nanmax(np.abs(deviation))),
                    development_line_rms=float(np.sqrt(np.nanmean(deviation**2))),
                    downstream_deficit=float(a.get("development_downstream", np.nan)) - 1)
+        # Durst et al.'s "99 % of its fully developed value" read with the flow's own
+        # developed value (the ratio one to two diameters before the outlet) instead of 1:
+        # near the tail the 99 % point moves ~2 % per 0.1 % of that value, so a developed
+        # profile 0.1 % off the parabola shows in L_e at 20x
+        own = entrance_length(ds.x.values, line, 1 + row["downstream_deficit"]) / diameter
+        row.update(own_developed_over_d=own, own_developed_error=own / (durst / diameter) - 1,
+                   own_developed_flat_inlet_error=own / reference - 1)
+        # what the ratio cannot see, since it divides by the local flux of volumes m / rho:
+        # particles gathering downstream with their density unchanged (sph.regularisation's
+        # shift moves volume that the continuity density does not follow), which leaves
+        # the flow there slower than the inflow. Both one to two diameters before the outlet
+        downstream = (ds.x.values >= length - 2 * diameter) & (ds.x.values <= length - diameter)
+        if row["inlet"] == "plug":  # its developed centre line is the plug's reference speed
+            centre = np.nanmean(_last(ds.centreline_along_x.values), axis=0)
+            row["centreline_against_inflow"] = float(
+                np.nanmean(centre[downstream]) / float(a["reference_speed"]) - 1)
+        row["downstream_crowding"] = crowding(ds, length - 2 * diameter, length - diameter)
     return row
+
+
+def crowding(ds, x_low: float, x_high: float) -> float:
+    """Fluid particles between x_low and x_high in the last snapshot over those in the
+    first, minus 1: their count per volume against the start's lattice (0 while the
+    particles fill the duct as their densities say; the densities change by ~dp /
+    (rho0 c0^2), about 1 %)."""
+    if ds.sizes.get("snapshot", 0) < 2 or "particle_kind" not in ds:
+        return np.nan
+    counts = []
+    for s in (0, ds.sizes["snapshot"] - 1):
+        x = ds.position_x.values[s]
+        inside = (ds.particle_kind.values[s] == 0) & (x >= x_low) & (x <= x_high)
+        counts.append(int(inside.sum()))
+    return counts[1] / counts[0] - 1 if counts[0] else np.nan
 
 
 def case_table(case_files: Mapping[str, str | Path]) -> pd.DataFrame:
@@ -145,7 +178,9 @@ def entrance_lengths(table: pd.DataFrame) -> pd.DataFrame:
     columns = ["scene", "reynolds", "particles_across", "entrance_length_over_d", "durst_over_d",
                "entrance_length_error", "flat_inlet_over_d", "flat_inlet_error",
                "durst_against_flat_inlet", "development_line_error", "development_line_rms",
-               "downstream_deficit", "flow_rate_error"]
+               "downstream_deficit", "own_developed_over_d", "own_developed_error",
+               "own_developed_flat_inlet_error", "centreline_against_inflow",
+               "downstream_crowding", "flow_rate_error"]
     rows = table[(table.get("inlet") == "plug") & (table.status == "completed")]
     return rows[[c for c in columns if c in rows]].sort_values(["scene", "reynolds", "particles_across"])
 
