@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
@@ -279,12 +280,17 @@ def smoothing_coefficient(kcode: int, h: float, support: float, dim: int) -> flo
     operator sum_b V_b G(r) (u_a - u_b) with G ~ W'(r)/r, the Taylor expansion of
     1 - cos(k.x) gives c = <cos^4>/(12 <cos^2>) I_4 / I_2, I_n = int W'(r) r^(n-1) dV
     (<cos^4>/<cos^2> = 3/4 in 2D, 3/5 in 3D), in m^2."""
-    import numpy as np
+    return float(_smoothing_coefficient_per_h2(kcode, support, dim) * h * h)
 
+
+@lru_cache(maxsize=None)
+def _smoothing_coefficient_per_h2(kcode: int, support: float, dim: int) -> float:
+    # the shape's Python function: 4000 calls into the compiled one from Python took
+    # 0.2 s, paid by every run (several times)
     q = (np.arange(4000) + 0.5) / 4000 * support
-    dw = np.array([float(shape_derivative(kcode, x)) for x in q])
+    dw = np.array([float(shape_derivative.py_func(kcode, x)) for x in q])
     measure = q ** (dim - 1)  # dV ~ r^(dim-1) dr; the constants cancel in the ratio
     i4 = np.sum(dw * q**3 * measure)
     i2 = np.sum(dw * q * measure)
     ratio = 0.75 if dim == 2 else 0.6
-    return float(ratio / 12.0 * i4 / i2 * h * h)
+    return float(ratio / 12.0 * i4 / i2)

@@ -28,7 +28,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from ._series import truncated_sum
 
@@ -215,6 +214,8 @@ def peak_rms(field, weights, t_start, period, samples=128):
     values = np.array([rms(t) for t in times])
     best = int(np.argmax(values))
     low, high = times[max(best - 1, 0)], times[min(best + 1, samples)]
+    from scipy.optimize import minimize_scalar  # 0.2 s to import: only where a case asks
+
     refined = minimize_scalar(lambda t: -rms(t), bounds=(low, high), method="bounded",
                               options=dict(xatol=1e-6 * step))
     return max(float(values[best]), -float(refined.fun))

@@ -22,9 +22,6 @@ except ImportError:
 
 import yaml
 
-from sph.io import write_dataset
-from sph.study.tables import failed_case_dataset
-
 smk = snakemake  # noqa: F821 - injected by Snakemake
 out = Path(smk.output.case)
 log = Path(smk.log[0])
@@ -48,6 +45,10 @@ with tempfile.TemporaryDirectory(dir=out.parent, prefix=".params-") as scratch:
     seconds = time.perf_counter() - start
 
 if completed.returncode != 0 or not out.exists():
+    # xarray only where a run failed: importing it cost every case 0.6 s
+    from sph.io import write_dataset
+    from sph.study.tables import failed_case_dataset
+
     lines = [line for line in log.read_text().splitlines() if line.strip()]
     errors = [line for line in lines if line.startswith("error:")]
     reason = errors[-1] if errors else " | ".join(lines[-3:])
