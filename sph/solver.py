@@ -279,6 +279,9 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         warnings.warn(text, ParameterWarning, stacklevel=2)
     p = info["params"]
     numba.set_num_threads(min(p["threads"], numba.config.NUMBA_NUM_THREADS))
+    # numba's start-up (0.3-0.5 s, the same for every case) is paid before the clock, so
+    # that wall_seconds, and the cost the studies fit to it, measure the case
+    kernels.shape_derivative(kernels.get(p["kernel"]).code, 0.0)
     started = clock.perf_counter()
     system, scene = build_system(info)
     relaxed = relax(system, scene, p, info)
