@@ -122,9 +122,9 @@ def case_row(ds, case: str) -> dict:
         row.update(own_developed_over_d=own, own_developed_error=own / (durst / diameter) - 1,
                    own_developed_flat_inlet_error=own / reference - 1)
         # what the ratio cannot see, since it divides by the local flux of volumes m / rho:
-        # particles gathering downstream with their density unchanged (sph.regularisation's
-        # shift moves volume that the continuity density does not follow), which leaves
-        # the flow there slower than the inflow. Both one to two diameters before the outlet
+        # particles gathering downstream with their density unchanged (the open ends' known
+        # defect, README), which leaves the flow there slower than the inflow. Both one to
+        # two diameters before the outlet
         downstream = (ds.x.values >= length - 2 * diameter) & (ds.x.values <= length - diameter)
         if row["inlet"] == "plug":  # its developed centre line is the plug's reference speed
             centre = np.nanmean(_last(ds.centreline_along_x.values), axis=0)
