@@ -114,8 +114,9 @@ def test_entrance_length_grows_with_reynolds_number(tmp_path, monkeypatch):
 
     monkeypatch.setattr(entrance_reference, "CELLS_ACROSS", 10)
     open_study._flat_inlet.cache_clear()
-    table = open_study.entrance_lengths(open_study.case_table(
-        {f"re{re}": tmp_path / f"re{re}.nc" for re in lengths}))
+    cases = open_study.case_table({f"re{re}": tmp_path / f"re{re}.nc" for re in lengths})
+    table = open_study.entrance_lengths(cases)
+    text = open_study.sentence(cases)
     open_study._flat_inlet.cache_clear()
     assert len(table) == 2
     for row in table.itertuples():
@@ -132,6 +133,9 @@ def test_entrance_length_grows_with_reynolds_number(tmp_path, monkeypatch):
         # rows (10 % at this resolution and length)
         assert abs(row.centreline_against_inflow) < 0.1
         assert abs(row.downstream_crowding) < 0.1
+        # the page's sentence carries them beside the length
+        assert (f"centre line {100 * row.centreline_against_inflow:+.2g} % against the inflow's"
+                in text)
 
 
 def test_development_ratio_reads_the_shape_not_the_bulk_speed():

@@ -212,11 +212,23 @@ def sentence(table: pd.DataFrame) -> str:
         finest = entrance.loc[entrance.groupby(["scene", "reynolds"]).particles_across.idxmax()]
         text = ", ".join(f"{r.scene} Re {r.reynolds:.3g}: {100 * r.entrance_length_error:+.2g} % "
                          f"({100 * r.flat_inlet_error:+.2g} % against the flat-inlet Navier-Stokes "
-                         f"solution; the correlation is {100 * r.durst_against_flat_inlet:+.2g} % from it)"
+                         f"solution; the correlation is {100 * r.durst_against_flat_inlet:+.2g} % from it"
+                         + _downstream_text(r) + ")"
                          for r in finest.itertuples())
         parts.append(f"the development length against Durst et al. 2005 at the finest "
                      f"resolution (target 5 %): {text}")
     return "; ".join(parts) + "." if parts else "No open-duct case completed."
+
+
+def _downstream_text(row) -> str:
+    """The entrance sentence's note on the developed flow near the outlet (the open ends'
+    known defect: particles that gather there with their density unchanged)."""
+    centre = getattr(row, "centreline_against_inflow", np.nan)
+    if not np.isfinite(centre):
+        return ""
+    return (f"; against its own developed value {100 * row.own_developed_error:+.2g} %; near the "
+            f"outlet the centre line {100 * centre:+.2g} % against the inflow's developed one, the "
+            f"particles per volume {100 * row.downstream_crowding:+.2g} % against the start")
 
 
 def _plt():
