@@ -141,12 +141,11 @@ def crowding(ds, x_low: float, x_high: float) -> float:
     (rho0 c0^2), about 1 %)."""
     if ds.sizes.get("snapshot", 0) < 2 or "particle_kind" not in ds:
         return np.nan
-    counts = []
-    for s in (0, ds.sizes["snapshot"] - 1):
-        x = ds.position_x.values[s]
-        inside = (ds.particle_kind.values[s] == 0) & (x >= x_low) & (x <= x_high)
-        counts.append(int(inside.sum()))
-    return counts[1] / counts[0] - 1 if counts[0] else np.nan
+    ends = [0, ds.sizes["snapshot"] - 1]
+    x = ds.position_x.isel(snapshot=ends).values
+    inside = (ds.particle_kind.isel(snapshot=ends).values == 0) & (x >= x_low) & (x <= x_high)
+    first, last = inside.sum(axis=1)
+    return float(last / first - 1) if first else np.nan
 
 
 def case_table(case_files: Mapping[str, str | Path]) -> pd.DataFrame:
