@@ -1,12 +1,18 @@
-# Extended config: the thesis study plus the speed/accuracy, stability and
-# lean-scene studies (issue 4). Run with
+# Extended config: the thesis study plus the speed/accuracy, stability, lean,
+# pulsatile and open-duct studies. Run with
 #
 #   snakemake --cores 2 --configfile config/extended.yaml
 #
 # (a --configfile replaces config/config.yaml, so the thesis study is repeated
-# here). Analysis pages: results/report/{tradeoff,extremes,lean}/analysis.html,
-# summarised in the landing page's "Speed against accuracy" section; the rules
-# are workflow/rules/analysis.smk, the logic sph/study/.
+# here). It is sized to finish within 15 minutes on 2 cores. What was left out
+# to fit (the finer resolutions that show convergence, the long runs and the
+# costliest grids) is config/convergence.yaml, an overlay run on top of this one:
+#
+#   snakemake --cores 2 --configfile config/extended.yaml config/convergence.yaml
+#
+# Analysis pages: results/report/{tradeoff,extremes,lean,pulsatile,open}/analysis.html,
+# summarised in the landing page's sections; the rules are
+# workflow/rules/analysis.smk, the logic sph/study/.
 #
 # Each study says which page it feeds with `analysis:` (the names are free):
 #   tradeoff   the speed/accuracy page (Pareto front, orders, cost); several
@@ -77,22 +83,6 @@ studies:
       scene: couette
       length_ratio: 0
       t_end: 0.1
-      output_interval: 0.01
-    case_notebooks: false
-
-  # ---- planar channel against round pipe (the thesis's model against the real pipe) ----
-  channel_pipe:
-    description: "The thesis's grid (kernel x resolution x diameter) on the planar channel and the 3D pipe, matched by particles across (17 and 29: the thesis's 900 and 2500 over 3 diameters), driven by the thesis's body force and by the same centre-line velocity"
-    analysis: scenes
-    grid:
-      scene: [poiseuille, pipe]
-      forcing: [thesis, v0]
-      kernel: [gaussian, quadratic]
-      particles_across: [17, 29]
-      diameter: [1.0e-3, 2.0e-3]
-    fixed:
-      length_ratio: 0
-      t_end: 0.6
       output_interval: 0.01
     case_notebooks: false
 
@@ -253,11 +243,11 @@ studies:
       output_interval: 0.01
     case_notebooks: false
   lean_fixed_h:
-    description: "Lean: the thesis grid with the thesis's fixed smoothing length h = 1.73e-4 m (compare with study thesis, h proportional to the spacing); 6400 particles left out: the fixed h is 8 dx there (1800 neighbours, 24 wall layers), 336 s for one case on one core"
+    description: "Lean: the thesis grid with the thesis's fixed smoothing length h = 1.73e-4 m (compare with study thesis, h proportional to the spacing); 900 particles here (2500: config/convergence.yaml); 6400 particles left out: the fixed h is 8 dx there (1800 neighbours, 24 wall layers), 336 s for one case on one core"
     analysis: lean
     grid:
       kernel: [gaussian, quadratic]
-      particles: [900, 2500]
+      particles: [900]
       diameter: [1.0e-3, 2.0e-3]
     fixed:
       smoothing_length: 1.73e-4
@@ -369,10 +359,10 @@ studies:
   # development length is read on the mean line of the last quarter of them (25 samples;
   # one sample's 99 % point scatters by +-8 % at Re 100, 20 across).
   open_entrance_re10:
-    description: "Open channel, plug inflow at Re 10: 10/20 across, 4 D long, 3 flow-through times"
+    description: "Open channel, plug inflow at Re 10: 10 across (20 across: config/convergence.yaml), 4 D long, 3 flow-through times"
     analysis: open
     grid:
-      particles_across: [10, 20]
+      particles_across: [10]
     fixed:
       scene: open_channel
       inlet: plug
@@ -382,10 +372,10 @@ studies:
       output_interval: 0.012
     case_notebooks: true
   open_entrance_re50:
-    description: "Open channel, plug inflow at Re 50: 10/20 across, 6 D long, 3.3 flow-through times"
+    description: "Open channel, plug inflow at Re 50: 10 across (20 across: config/convergence.yaml), 6 D long, 3.3 flow-through times"
     analysis: open
     grid:
-      particles_across: [10, 20]
+      particles_across: [10]
     fixed:
       scene: open_channel
       inlet: plug
@@ -395,10 +385,10 @@ studies:
       output_interval: 0.004
     case_notebooks: false
   open_entrance_re100:
-    description: "Open channel, plug inflow at Re 100: 10/20 across, 10 D long, 3 flow-through times"
+    description: "Open channel, plug inflow at Re 100: 10 across (20 across: config/convergence.yaml), 10 D long, 3 flow-through times"
     analysis: open
     grid:
-      particles_across: [10, 20]
+      particles_across: [10]
     fixed:
       scene: open_channel
       inlet: plug
@@ -406,46 +396,6 @@ studies:
       length_ratio: 10.0
       t_end: 0.3
       output_interval: 0.003
-    case_notebooks: false
-  open_pipe_entrance_re10:
-    description: "Open pipe (3D), plug inflow at Re 10: 8 across, 3 D long, 3.3 flow-through times"
-    analysis: open
-    grid:
-      particles_across: [8]
-    fixed:
-      scene: open_pipe
-      inlet: plug
-      v0: 0.02
-      length_ratio: 3.0
-      t_end: 1.0
-      output_interval: 0.01
-    case_notebooks: false
-  # Long-run health: 10 flow-through times (L / U) of each kind of inlet, 10 across.
-  open_health_pressure:
-    description: "Open channel, pressure-driven at Re 1, 10 across, 5 D long: 10 flow-through times (50 s)"
-    analysis: open
-    grid:
-      particles_across: [10]
-    fixed:
-      scene: open_channel
-      inlet: pressure
-      v0: 1.5e-3
-      length_ratio: 5.0
-      t_end: 50.0
-      output_interval: 0.5
-    case_notebooks: false
-  open_health_plug:
-    description: "Open channel, plug inflow at Re 10, 10 across, 4 D long: 10 flow-through times (4 s)"
-    analysis: open
-    grid:
-      particles_across: [10]
-    fixed:
-      scene: open_channel
-      inlet: plug
-      v0: 0.015
-      length_ratio: 4.0
-      t_end: 4.0
-      output_interval: 0.05
     case_notebooks: false
   open_periodic_reference:
     description: "The periodic channel at the open channel's resolution, length and Re 1 (the cost reference)"

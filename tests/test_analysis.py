@@ -228,7 +228,7 @@ def test_extended_config_wiring():
     assert study.analysis_studies(studies, "tradeoff") == [
         "tradeoff", "tradeoff_pipe", "tradeoff_couette", "tradeoff_taylor_green",
         "tradeoff_taylor_green_re1000"]
-    assert study.analysis_studies(studies, "scenes") == ["channel_pipe"]
+    assert study.analysis_studies(studies, "scenes") == []  # in config/convergence.yaml
     pulsatile = study.analysis_studies(studies, "pulsatile")
     assert pulsatile == ["pulsatile_a1", "pulsatile_channel_a4", "pulsatile_pipe_a4",
                          "pulsatile_channel_a10_20", "pulsatile_pipe_a10_20"]
@@ -237,7 +237,6 @@ def test_extended_config_wiring():
     assert {case["womersley"] for case in pulsatile_cases} == {1.0, 4.0, 10.0, 20.0}
     assert all(len({c["kernel"] for c in pulsatile_cases if c["womersley"] == a}) >= 2
                for a in (1.0, 4.0, 10.0, 20.0))
-    assert set(studies["channel_pipe"]["grid"]["scene"]) == {"poiseuille", "pipe"}
     axes = study.stability_axes(studies)
     assert set(axes) == set(study.analysis_studies(studies, "stability")) and len(axes) >= 5
     assert axes["extremes_re"] == "reynolds" and axes["extremes_dt"] == "dt_factor"
@@ -253,6 +252,41 @@ def test_extended_config_wiring():
     # no analysis declared (the default config): no page
     default = yaml.safe_load((root / "config" / "config.yaml").read_text())
     assert not any(study.analysis_studies(default["studies"], k) for k in study.ANALYSES)
+
+
+def test_convergence_overlay_only_adds_cases_to_the_extended_config():
+    """config/convergence.yaml merged over config/extended.yaml (as Snakemake merges two
+    --configfile's): the merged config is valid, every extended case stays a case with the
+    same parameters (so only the added cases run), and what was left out of the extended
+    run comes back: the 20-across development, the open pipe's development, the long runs
+    and the channel against the pipe."""
+    import copy
+
+    import yaml
+    from snakemake.utils import update_config
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    extended = yaml.safe_load((root / "config" / "extended.yaml").read_text())
+    overlay = yaml.safe_load((root / "config" / "convergence.yaml").read_text())
+    merged = copy.deepcopy(extended)
+    update_config(merged, overlay)
+    study.check_config(merged)
+    extended_cases = study.expand_config(extended)
+    merged_cases = study.expand_config(merged)
+    for name, cases in extended_cases.items():
+        for case, parameters in cases.items():
+            assert merged_cases[name][case] == parameters, (name, case)
+    added = {(name, case) for name, cases in merged_cases.items() for case in cases
+             if case not in extended_cases.get(name, {})}
+    assert {name for name, _ in added} == {
+        "open_entrance_re10", "open_entrance_re50", "open_entrance_re100", "lean_fixed_h",
+        "open_pipe_entrance_re10", "open_health_pressure", "open_health_plug", "channel_pipe"}
+    for name in ("open_entrance_re10", "open_entrance_re50", "open_entrance_re100"):
+        assert sorted(c["particles_across"] for c in merged_cases[name].values()) == [10, 20]
+        assert [c["particles_across"] for c in extended_cases[name].values()] == [10]
+    assert study.analysis_studies(merged["studies"], "scenes") == ["channel_pipe"]
+    assert set(merged["studies"]["channel_pipe"]["grid"]["scene"]) == {"poiseuille", "pipe"}
+    assert {c["scene"] for c in merged_cases["open_pipe_entrance_re10"].values()} == {"open_pipe"}
 
 
 def test_cost_model_recovers_startup_step_and_particle_costs():

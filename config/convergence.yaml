@@ -1,0 +1,86 @@
+# Convergence overlay: what config/extended.yaml leaves out to finish within 15
+# minutes on 2 cores. Run it on top of the extended config (the files merge, this
+# one last: a study named in both takes this file's values, lists replaced whole):
+#
+#   snakemake --cores 2 --configfile config/extended.yaml config/convergence.yaml
+#
+# Only the added cases run; the extended ones are reused (their jobs took 1069 s summed,
+# about 9 minutes on 2 cores, in the last full run): the open channel's development at 20
+# across (Re 10, 50, 100: the convergence of the development length), the open pipe's
+# development at Re 10 (3D), 10 flow-through times of both inlets (the ends' long-run
+# health), the planar channel against the round pipe (the thesis's grid at 17 and 29
+# particles across) and the thesis's fixed h at 2500 particles.
+studies:
+  open_entrance_re10:
+    description: "Open channel, plug inflow at Re 10: 10/20 across, 4 D long, 3 flow-through times"
+    grid:
+      particles_across: [10, 20]
+  open_entrance_re50:
+    description: "Open channel, plug inflow at Re 50: 10/20 across, 6 D long, 3.3 flow-through times"
+    grid:
+      particles_across: [10, 20]
+  open_entrance_re100:
+    description: "Open channel, plug inflow at Re 100: 10/20 across, 10 D long, 3 flow-through times"
+    grid:
+      particles_across: [10, 20]
+  lean_fixed_h:
+    description: "Lean: the thesis grid with the thesis's fixed smoothing length h = 1.73e-4 m (compare with study thesis, h proportional to the spacing); 6400 particles left out: the fixed h is 8 dx there (1800 neighbours, 24 wall layers), 336 s for one case on one core"
+    grid:
+      particles: [900, 2500]
+  open_pipe_entrance_re10:
+    description: "Open pipe (3D), plug inflow at Re 10: 8 across, 3 D long, 3.3 flow-through times"
+    analysis: open
+    grid:
+      particles_across: [8]
+    fixed:
+      scene: open_pipe
+      inlet: plug
+      v0: 0.02
+      length_ratio: 3.0
+      t_end: 1.0
+      output_interval: 0.01
+    case_notebooks: false
+  # Long-run health: 10 flow-through times (L / U) of each kind of inlet, 10 across.
+  open_health_pressure:
+    description: "Open channel, pressure-driven at Re 1, 10 across, 5 D long: 10 flow-through times (50 s)"
+    analysis: open
+    grid:
+      particles_across: [10]
+    fixed:
+      scene: open_channel
+      inlet: pressure
+      v0: 1.5e-3
+      length_ratio: 5.0
+      t_end: 50.0
+      output_interval: 0.5
+    case_notebooks: false
+  open_health_plug:
+    description: "Open channel, plug inflow at Re 10, 10 across, 4 D long: 10 flow-through times (4 s)"
+    analysis: open
+    grid:
+      particles_across: [10]
+    fixed:
+      scene: open_channel
+      inlet: plug
+      v0: 0.015
+      length_ratio: 4.0
+      t_end: 4.0
+      output_interval: 0.05
+    case_notebooks: false
+
+  # ---- planar channel against round pipe (the thesis's model against the real pipe) ----
+  channel_pipe:
+    description: "The thesis's grid (kernel x resolution x diameter) on the planar channel and the 3D pipe, matched by particles across (17 and 29: the thesis's 900 and 2500 over 3 diameters), driven by the thesis's body force and by the same centre-line velocity"
+    analysis: scenes
+    grid:
+      scene: [poiseuille, pipe]
+      forcing: [thesis, v0]
+      kernel: [gaussian, quadratic]
+      particles_across: [17, 29]
+      diameter: [1.0e-3, 2.0e-3]
+    fixed:
+      length_ratio: 0
+      t_end: 0.6
+      output_interval: 0.01
+    case_notebooks: false
+
