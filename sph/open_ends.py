@@ -123,8 +123,9 @@ class OpenEnds:
             if not mask.any():
                 continue
             intercept, slope = self._pressure_fit(system.p[:n], x, plane, side)
-            if prescribed is None:
-                at_plane = self._intercepts(system.p[:n], system.pos[:n], plane, side, slope, mask)
+            if prescribed is None:  # per transverse bin, the fluid's p - g (x - plane) near it
+                at_plane = self._copied(system.p[:n] - slope * (x - plane), system.pos[:n],
+                                        plane, mask, side, depth=2 * self.slab)
             else:
                 at_plane = prescribed
             pressure = at_plane + slope * (x[mask] - plane)
@@ -173,20 +174,6 @@ class OpenEnds:
         spread = np.mean((offset - mean_x) ** 2)
         slope = float(np.mean((offset - mean_x) * (values - mean_p)) / spread) if spread > 0 else 0.0
         return float(mean_p - slope * mean_x), slope
-
-    def _intercepts(self, pressure, pos, plane, side, slope, mask) -> np.ndarray:
-        """At the masked buffer particles, the plane's pressure of their transverse bin:
-        the mean of p - g (x - plane) over the bin's fluid within two slabs of the plane."""
-        x = pos[:, 0]
-        distance = side * (x - plane)
-        near = (self.kind == FLUID) & (distance >= 0) & (distance <= 2 * self.slab)
-        values = pressure - slope * (x - plane)
-        bins, where = self._transverse_bins(pos)
-        count = np.bincount(where[near], minlength=bins)
-        total = np.bincount(where[near], values[near], minlength=bins)
-        fallback = float(values[near].mean()) if near.any() else 0.0
-        mean = np.divide(total, count, out=np.full(bins, fallback), where=count > 0)
-        return mean[where[mask]]
 
     def hold_shift(self, shift_velocity, shift_du, shift_drho) -> None:
         """Buffer particles are not shifted: their state is the ends' (a truncated support
@@ -290,12 +277,13 @@ class OpenEnds:
         where = np.searchsorted(self.edges, self.transverse(pos), side="right") - 1
         return bins, np.clip(where, 0, bins - 1)
 
-    def _copied(self, values, pos, plane, mask, side) -> np.ndarray:
-        """Per transverse bin, the mean of ``values`` ((n,) or (n, k)) over the fluid slab
-        next to ``plane`` (downstream of it for side +1, upstream for -1), at the masked
-        particles."""
+    def _copied(self, values, pos, plane, mask, side, depth=None) -> np.ndarray:
+        """Per transverse bin, the mean of ``values`` ((n,) or (n, k)) over the fluid within
+        ``depth`` (default: one slab) of ``plane`` (downstream of it for side +1, upstream
+        for -1), at the masked particles."""
         x = pos[:, 0]
-        slab = (self.kind == FLUID) & (side * (x - plane) >= 0) & (side * (x - plane) <= self.slab)
+        depth = self.slab if depth is None else depth
+        slab = (self.kind == FLUID) & (side * (x - plane) >= 0) & (side * (x - plane) <= depth)
         bins, where = self._transverse_bins(pos)
         columns = values.reshape(len(values), -1)
         count = np.bincount(where[slab], minlength=bins)

@@ -51,6 +51,17 @@ CAPACITY_MARGIN = 1.25
 STEADY_SHARE = 0.25
 
 
+def steady_part(values):
+    """The last STEADY_SHARE of a run's outputs (at least one): what the steady means average."""
+    return values[-max(1, int(round(STEADY_SHARE * len(values)))):]
+
+
+def developed_window(length: float, diameter: float) -> tuple[float, float]:
+    """Where a long enough duct has developed: one to two diameters before the outlet
+    (x from the inlet plane; the summary's and the open page's downstream values)."""
+    return length - 2 * diameter, length - diameter
+
+
 @dataclass(frozen=True)
 class Duct:
     """A cross-section and its laminar flow: u(s) = v0 (1 - s^2 / R^2), s the distance from
@@ -265,14 +276,15 @@ def summary(records: list, duct: Duct, radius: float) -> dict:
     the reader, the developed centre-line speed of the mean mid-length flow rate."""
     if not records or "development_along_x" not in records[-1]:
         return {}
-    last = records[-max(1, int(round(STEADY_SHARE * len(records)))):]
+    last = steady_part(records)
     ratio = np.nanmean([r["development_along_x"] for r in last], axis=0)
     flow = float(np.mean([r["flow_rate"] for r in last]))
     offset2 = float(np.mean([r["centreline_offset2"] for r in last]))
     developed = flow / (duct.mean_factor * duct.area(radius)) * (1 - offset2 / radius**2)
     centres = records[-1]["axial_centres"]
     length = centres[-1] + 0.5 * (centres[1] - centres[0])
-    window = (centres >= length - 4 * radius) & (centres <= length - 2 * radius)
+    low, high = developed_window(length, 2 * radius)
+    window = (centres >= low) & (centres <= high)
     downstream = float(np.nanmean(ratio[window])) if window.any() else math.nan
     return dict(entrance_length=entrance_length(centres, ratio, 1.0),
                 development_downstream=downstream, developed_centreline_speed=developed,

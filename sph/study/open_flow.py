@@ -20,8 +20,8 @@ import numpy as np
 import pandas as pd
 
 from ..scenes import module as scene_module
-from ..scenes.open_flow import STEADY_SHARE  # the share of the outputs the steady means take
-from ..scenes.open_flow import entrance_length
+from ..scenes.open_flow import developed_window, entrance_length
+from ..scenes.open_flow import steady_part as _last  # the outputs the steady means average
 from . import entrance_reference
 from .tables import load_case
 
@@ -48,10 +48,6 @@ def flat_inlet(scene: str, reynolds: float) -> entrance_reference.Development:
     """The flat-inlet Navier-Stokes development of the scene's duct at ``reynolds``
     (cached: several resolutions share one)."""
     return _flat_inlet(float(f"{reynolds:.10g}"), _axisymmetric(scene))
-
-
-def _last(values: np.ndarray) -> np.ndarray:
-    return values[-max(1, int(round(STEADY_SHARE * len(values)))):]
 
 
 def case_row(ds, case: str) -> dict:
@@ -125,12 +121,13 @@ def case_row(ds, case: str) -> dict:
         # particles gathering downstream with their density unchanged (the open ends' known
         # defect, README), which leaves the flow there slower than the inflow. Both one to
         # two diameters before the outlet
-        downstream = (ds.x.values >= length - 2 * diameter) & (ds.x.values <= length - diameter)
+        low, high = developed_window(length, diameter)
+        downstream = (ds.x.values >= low) & (ds.x.values <= high)
         if row["inlet"] == "plug":  # its developed centre line is the plug's reference speed
             centre = np.nanmean(_last(ds.centreline_along_x.values), axis=0)
             row["centreline_against_inflow"] = float(
                 np.nanmean(centre[downstream]) / float(a["reference_speed"]) - 1)
-        row["downstream_crowding"] = crowding(ds, length - 2 * diameter, length - diameter)
+        row["downstream_crowding"] = crowding(ds, low, high)
     return row
 
 
