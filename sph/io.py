@@ -73,7 +73,8 @@ PARTICLE_KIND = ("1", "particle kind: 0 fluid, 1 inlet buffer, 2 outlet buffer, 
                  "(the count changes; snapshots are padded)")
 DERIVED_UNITS = {"dx": "m", "h": "m", "support_radius": "m", "segment_length": "m", "dt": "s",
                  "c0": "m s-1", "divergence_time": "s", "reference_speed": "m s-1",
-                 "wall_seconds": "s", "shift_diffusivity": "m2 s-1",
+                 "wall_seconds": "s", "compile_seconds": "s", "relaxation_seconds": "s",
+                 "shift_diffusivity": "m2 s-1",
                  "background_pressure_applied": "Pa", "buffer_depth_m": "m",
                  "pressure_drop_applied": "Pa", "pressure_gradient_force": "m s-2",
                  "durst_entrance_length": "m"}

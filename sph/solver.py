@@ -21,6 +21,7 @@ import warnings
 from typing import Callable
 
 import numpy as np
+from numba.core import event as numba_events
 
 from . import budget, equations, io, kernels, measure, regularisation, scenes, scheme, viscous
 from .equations import density_from_pressure
@@ -222,14 +223,39 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
 RELAXATION_TOLERANCE = 0.01  # max |C / C_lattice - 1| at which the relaxation stops
 
 
-def relax(system: System, scene: scenes.Scene, p: dict, info: dict) -> dict:
+class CompileClock(numba_events.Listener):
+    """The seconds numba spends compiling the loops a case calls first (event
+    numba:compile; loading them from its cache is not an event and stays in the clock):
+    kept out of wall_seconds, so a case costs about the same whether the machine's cache
+    is cold or warm (measured: a jittered channel of 10 across to 0.01 s, 69 s from an
+    empty cache against 0.2 s from a full one) and the studies' costs measure the case."""
+
+    def __init__(self):
+        self.seconds = 0.0
+        self._depth = 0
+        self._started = 0.0
+
+    def on_start(self, event):
+        if self._depth == 0:
+            self._started = clock.perf_counter()
+        self._depth += 1
+
+    def on_end(self, event):
+        self._depth -= 1
+        if self._depth == 0:
+            self.seconds += clock.perf_counter() - self._started
+
+
+def relax(system: System, scene: scenes.Scene, p: dict, info: dict,
+          compile_clock: CompileClock) -> dict:
     """The relaxation stage before t = 0 (sph.regularisation.relax), then the scene's
-    initial velocity and pressure at the settled positions. Returns what to record."""
+    initial velocity and pressure at the settled positions. Returns what to record (its
+    seconds without numba's compilation)."""
     if not info["relaxation_on"]:
         return dict(relaxation_applied="none", relaxation_iterations=0,
                     relaxation_initial_residual=math.nan, relaxation_residual=math.nan,
                     relaxation_seconds=0.0)
-    started = clock.perf_counter()
+    started = clock.perf_counter() - compile_clock.seconds
     system.update_neighbours()
     used, first, residual = regularisation.relax(system, scene.sizes["dx"],
                                                  p["relaxation_iterations"], RELAXATION_TOLERANCE)
@@ -243,7 +269,7 @@ def relax(system: System, scene: scenes.Scene, p: dict, info: dict) -> dict:
     return dict(relaxation_applied="shifting along the concentration gradient, walls fixed "
                 "(sph.regularisation.relax)", relaxation_iterations=used,
                 relaxation_initial_residual=first, relaxation_residual=residual,
-                relaxation_seconds=clock.perf_counter() - started)
+                relaxation_seconds=clock.perf_counter() - compile_clock.seconds - started)
 
 
 def start(system: System, scene_density: bool = False, consistent_mass: bool = False) -> None:
@@ -279,66 +305,70 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         warnings.warn(text, ParameterWarning, stacklevel=2)
     p = info["params"]
     numba.set_num_threads(min(p["threads"], numba.config.NUMBA_NUM_THREADS))
-    # numba's start-up (0.3-0.5 s, the same for every case) is paid before the clock, so
-    # that wall_seconds, and the cost the studies fit to it, measure the case
+    # numba's start-up (0.3-0.5 s, the same for every case) is paid before the clock, and
+    # its compilation inside it is subtracted (CompileClock), so that wall_seconds, and
+    # the cost the studies fit to it, measure the case
     kernels.shape_derivative(kernels.get(p["kernel"]).code, 0.0)
-    started = clock.perf_counter()
-    system, scene = build_system(info)
-    relaxed = relax(system, scene, p, info)
-    consistent = p["particle_mass"] == "consistent"
-    if scene.open_ends is not None:  # masses first, then the ends make them uniform along x
-        initial = system.rho.copy()
-        system.update_neighbours()
-        if consistent:
-            system.mass_iterations, system.mass_correction = _consistent_masses(system)
-        system.rho[:] = initial
-        scene.open_ends.start(system)
-        consistent = False
-    start(system, scene_density=scene.initial_pressure is not None, consistent_mass=consistent)
-    interactions = system.interactions()
-    if scene.started is not None:
-        n = system.n_fluid
-        scene.started(system.pos[:n], system.vel[:n], system.mass[:n])
+    compile_clock = CompileClock()
+    with numba_events.install_listener("numba:compile", compile_clock):
+        started = clock.perf_counter()
+        system, scene = build_system(info)
+        relaxed = relax(system, scene, p, info, compile_clock)
+        consistent = p["particle_mass"] == "consistent"
+        if scene.open_ends is not None:  # masses first, then the ends make them uniform along x
+            initial = system.rho.copy()
+            system.update_neighbours()
+            if consistent:
+                system.mass_iterations, system.mass_correction = _consistent_masses(system)
+            system.rho[:] = initial
+            scene.open_ends.start(system)
+            consistent = False
+        start(system, scene_density=scene.initial_pressure is not None, consistent_mass=consistent)
+        interactions = system.interactions()
+        if scene.started is not None:
+            n = system.n_fluid
+            scene.started(system.pos[:n], system.vel[:n], system.mass[:n])
 
-    # The step is the stable one, whatever the output interval: an output is taken at the
-    # first step that reaches its time and records that step's exact time (the exact
-    # solution is measured there too), so a run to t1 is, bit for bit, the start of a run
-    # to t2 > t1, and writing more often changes what is written, not the trajectory.
-    # (rkl2: the step follows its schedule, sph.viscous.Schedule, the same way: a function
-    # of the simulated time alone)
-    dt, steps, schedule = info["dt"], info["steps"], info["schedule"]
-    records, snapshots = [], []
-    status, reason, failed_at, failed_step = "completed", "", math.nan, -1
-    step, now = 0, 0.0
-    t_end = steps * dt if schedule is None else p["t_end"]
-    for k in range(1, info["output_times"] + 1):
-        nominal = k * p["output_interval"]
-        while now < nominal * (1 - 1e-12):
-            if schedule is None:
-                system.step(dt)
-                step += 1
-                now = step * dt
-            else:
-                size = schedule.step(now)
-                system.step(size)
-                step += 1
-                now += size
-            problem = _exchange(system, scene) or _divergence(system, scene, p, info)
-            if problem:
-                status, reason, failed_at, failed_step = "diverged", problem, now, step
+        # The step is the stable one, whatever the output interval: an output is taken at the
+        # first step that reaches its time and records that step's exact time (the exact
+        # solution is measured there too), so a run to t1 is, bit for bit, the start of a run
+        # to t2 > t1, and writing more often changes what is written, not the trajectory.
+        # (rkl2: the step follows its schedule, sph.viscous.Schedule, the same way: a function
+        # of the simulated time alone)
+        dt, steps, schedule = info["dt"], info["steps"], info["schedule"]
+        records, snapshots = [], []
+        status, reason, failed_at, failed_step = "completed", "", math.nan, -1
+        step, now = 0, 0.0
+        t_end = steps * dt if schedule is None else p["t_end"]
+        for k in range(1, info["output_times"] + 1):
+            nominal = k * p["output_interval"]
+            while now < nominal * (1 - 1e-12):
+                if schedule is None:
+                    system.step(dt)
+                    step += 1
+                    now = step * dt
+                else:
+                    size = schedule.step(now)
+                    system.step(size)
+                    step += 1
+                    now += size
+                problem = _exchange(system, scene) or _divergence(system, scene, p, info)
+                if problem:
+                    status, reason, failed_at, failed_step = "diverged", problem, now, step
+                    break
+                if progress is not None:
+                    progress(now, t_end, step, steps)
+            if status == "diverged":
                 break
-            if progress is not None:
-                progress(now, t_end, step, steps)
-        if status == "diverged":
-            break
-        record = measure.measure(system, scene, now)
-        record.update(time=nominal, simulated_time=now)
-        records.append(record)
-        # first and latest output; the latest is the last one reached if the run diverges
-        if snapshots:
-            snapshots[1:] = [_snapshot(system, scene, now)]
-        else:
-            snapshots.append(_snapshot(system, scene, now))
+            record = measure.measure(system, scene, now)
+            record.update(time=nominal, simulated_time=now)
+            records.append(record)
+            # first and latest output; the latest is the last one reached if the run diverges
+            if snapshots:
+                snapshots[1:] = [_snapshot(system, scene, now)]
+            else:
+                snapshots.append(_snapshot(system, scene, now))
+        elapsed = clock.perf_counter() - started - compile_clock.seconds
     derived = {key: info[key] for key in (
         "dx", "h", "support_radius", "particles_along", "segment_length", "fluid_particles",
         "wall_particles", "dt", "c0", "reynolds", "dim", "acoustic_dt_factor", "mach_number",
@@ -372,7 +402,8 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         threads_used=numba.get_num_threads(), warnings=" | ".join(info["warnings"]),
         # not recorded as parameters: the scene does not use them (sph.scenes.geometry)
         unused_parameters=", ".join(info["unused_parameters"]),
-        wall_seconds=clock.perf_counter() - started, params_hash=parameter_hash(p),
+        wall_seconds=elapsed, compile_seconds=compile_clock.seconds,
+        params_hash=parameter_hash(p),
         error_l2_normalisation=scene.error_norm_source if scene.error_norm else
         "the L2 norm of the exact velocity at the fluid particles at the output time")
     if scene.open_ends is not None:  # the buffers and what the open scene derived

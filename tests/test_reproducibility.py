@@ -30,3 +30,30 @@ def test_a_compiling_run_and_a_cached_run_give_the_same_bits(tmp_path):
                            env=env, cwd=ROOT, timeout=600, capture_output=True)
             files.append(np.load(out))
         assert np.array_equal(files[0], files[1]), np.abs(files[0] - files[1]).max()
+
+
+def test_the_compile_clock_counts_numba_compilation_and_nothing_else():
+    """wall_seconds leaves out what CompileClock counts: the numba:compile events of the
+    loops a case calls first. A fresh function's compilation counts; calling it again, or
+    plain Python work, adds nothing."""
+    import time
+
+    from numba import njit
+    from numba.core import event
+
+    from sph.solver import CompileClock
+
+    clock = CompileClock()
+
+    @njit
+    def fresh(x):
+        return 2 * x + 1
+
+    with event.install_listener("numba:compile", clock):
+        assert fresh(3) == 7
+    compiled = clock.seconds
+    assert compiled > 0.0
+    with event.install_listener("numba:compile", clock):
+        assert fresh(4) == 9
+        time.sleep(0.01)
+    assert clock.seconds == compiled
