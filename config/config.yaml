@@ -21,3 +21,4 @@ studies:
     threads: 1               # threads per simulation job
     compare_with_thesis: true
     case_notebooks: true
+    study_notebook: true

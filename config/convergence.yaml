@@ -40,6 +40,7 @@ studies:
       t_end: 1.0
       output_interval: 0.01
     case_notebooks: false
+    study_notebook: false
   # Long-run health: 10 flow-through times (L / U) of each kind of inlet, 10 across.
   open_health_pressure:
     description: "Open channel, pressure-driven at Re 1, 10 across, 5 D long: 10 flow-through times (50 s)"
@@ -54,6 +55,7 @@ studies:
       t_end: 50.0
       output_interval: 0.5
     case_notebooks: false
+    study_notebook: false
   open_health_plug:
     description: "Open channel, plug inflow at Re 10, 10 across, 4 D long: 10 flow-through times (4 s)"
     analysis: open
@@ -67,6 +69,7 @@ studies:
       t_end: 4.0
       output_interval: 0.05
     case_notebooks: false
+    study_notebook: false
 
   # ---- planar channel against round pipe (the thesis's model against the real pipe) ----
   channel_pipe:
@@ -83,4 +86,5 @@ studies:
       t_end: 0.6
       output_interval: 0.01
     case_notebooks: false
+    study_notebook: false
 

@@ -14,7 +14,9 @@
 # summarised in the landing page's sections; the rules are
 # workflow/rules/analysis.smk, the logic sph/study/.
 #
-# Each study says which page it feeds with `analysis:` (the names are free):
+# Each study says which page it feeds with `analysis:` (the names are free); the
+# analysis page shows it, so its own study notebook is off (`study_notebook: false`;
+# its tables are still results/<study>/tables/), except for the thesis study's.
 #   tradeoff   the speed/accuracy page (Pareto front, orders, cost); several
 #              tradeoff studies share the page, split by scene;
 #   stability  one axis of the stability map: grid = kernel x that axis (and
@@ -59,6 +61,7 @@ studies:
       t_end: 0.5
       output_interval: 0.01
     case_notebooks: false
+    study_notebook: false
 
   tradeoff_pipe:
     description: "Speed against accuracy, 3D pipe: five kernels x 10/20 particles across, shortest segment, to steady state (nu t / R^2 = 2)"
@@ -72,6 +75,7 @@ studies:
       t_end: 0.5
       output_interval: 0.01
     case_notebooks: false
+    study_notebook: false
 
   tradeoff_couette:
     description: "Speed against accuracy, start-up Couette flow: five kernels x 10/20/40 particles across, at nu t / D^2 = 0.1 (the start-up; at steady state the linear profile is exact for the wall model and the error sits at a ~0.01 % floor set by the rows sliding past each other)"
@@ -85,6 +89,7 @@ studies:
       t_end: 0.1
       output_interval: 0.01
     case_notebooks: false
+    study_notebook: false
 
   # ---- stability map: one axis at a time around the default (20 across) ----
   extremes_dt:
@@ -99,6 +104,7 @@ studies:
       t_end: 0.5
       output_interval: 0.05
     case_notebooks: false
+    study_notebook: false
   extremes_h:
     description: "Stability: smoothing length / spacing"
     analysis: stability
@@ -107,6 +113,7 @@ studies:
       h_over_dx: [0.6, 0.8, 1.0, 1.5, 2.0, 2.5]
     fixed: *centre
     case_notebooks: false
+    study_notebook: false
   extremes_c:
     description: "Stability: artificial sound speed c0 / v0"
     analysis: stability
@@ -115,6 +122,7 @@ studies:
       sound_speed_factor: [0.1, 1.0, 3.0, 10.0, 30.0]
     fixed: *centre
     case_notebooks: false
+    study_notebook: false
   extremes_re:
     description: "Stability: Reynolds number v0 D / nu = 0.0125, 1, 12.5, 100 (v0 = Re nu / D)"
     analysis: stability
@@ -123,6 +131,7 @@ studies:
       v0: [1.25e-5, 1.0e-3, 1.25e-2, 0.1]
     fixed: *centre
     case_notebooks: false
+    study_notebook: false
   extremes_coarse:
     description: "Stability: coarsest resolution, 5 particles across"
     analysis: stability
@@ -134,6 +143,7 @@ studies:
       t_end: 0.5
       output_interval: 0.05
     case_notebooks: false
+    study_notebook: false
   extremes_fine:
     description: "Stability: finest resolution, 160 particles across; t_end 0.1 s (nu t / D^2 = 0.1, start-up, not steady) to bound the cost (~25x the steps of 20 across per unit time)"
     analysis: stability
@@ -145,6 +155,7 @@ studies:
       t_end: 0.1
       output_interval: 0.01
     case_notebooks: false
+    study_notebook: false
   extremes_layout:
     description: "Stability: initial layout (isotropic lattice or the thesis's random one)"
     analysis: stability
@@ -153,6 +164,7 @@ studies:
       layout: [lattice, random]
     fixed: *centre
     case_notebooks: false
+    study_notebook: false
   extremes_jitter:
     description: "Stability: random displacement of the lattice, fraction of the spacing"
     analysis: stability
@@ -161,6 +173,7 @@ studies:
       jitter: [0.0, 0.05, 0.1, 0.2]
     fixed: *centre
     case_notebooks: false
+    study_notebook: false
   extremes_re_random:
     description: "Stability: Reynolds number v0 D / nu = 1, 12.5, 100 from the random layout (relaxed before t = 0): the scheme's rules for disordered particles at every Reynolds number"
     analysis: stability
@@ -171,6 +184,7 @@ studies:
       <<: *centre
       layout: random
     case_notebooks: false
+    study_notebook: false
   extremes_re_jitter:
     description: "Stability: Re 100 (v0 = 0.1) from a lattice jittered by 0.2 spacing"
     analysis: stability
@@ -181,6 +195,7 @@ studies:
       <<: *centre
       jitter: 0.2
     case_notebooks: false
+    study_notebook: false
   extremes_shifting:
     description: "Stability: particle shifting (none / on / auto) on the random layout (relaxed before t = 0)"
     analysis: stability
@@ -191,6 +206,7 @@ studies:
       <<: *centre
       layout: random
     case_notebooks: false
+    study_notebook: false
   extremes_relaxation:
     description: "Stability: relaxation before t = 0 (none / auto) on the random layout"
     analysis: stability
@@ -201,6 +217,7 @@ studies:
       <<: *centre
       layout: random
     case_notebooks: false
+    study_notebook: false
 
   # ---- Taylor-Green vortex (L = 0.1 m, nu = 1e-6: Re = v0 L / nu) ----
   tradeoff_taylor_green:
@@ -216,6 +233,7 @@ studies:
       t_end: 200.0
       output_interval: 20.0
     case_notebooks: false
+    study_notebook: false
   tradeoff_taylor_green_re1000:
     description: "Taylor-Green vortex at Re 1000 to t v0 / L = 2"
     analysis: tradeoff
@@ -229,6 +247,7 @@ studies:
       t_end: 20.0
       output_interval: 2.0
     case_notebooks: false
+    study_notebook: false
 
   # ---- lean scenes ----
   lean_length:
@@ -242,6 +261,7 @@ studies:
       t_end: 0.5
       output_interval: 0.01
     case_notebooks: false
+    study_notebook: false
   lean_fixed_h:
     description: "Lean: the thesis grid with the thesis's fixed smoothing length h = 1.73e-4 m (compare with study thesis, h proportional to the spacing); 900 particles here (2500: config/convergence.yaml); 6400 particles left out: the fixed h is 8 dx there (1800 neighbours, 24 wall layers), 336 s for one case on one core"
     analysis: lean
@@ -255,6 +275,7 @@ studies:
       output_interval: 0.01
       length_ratio: 3
     case_notebooks: false
+    study_notebook: false
 
   # ---- pulsatile (Womersley) flow: alpha x resolution x kernel, channel and pipe ----
   # Pure oscillation F = F_v0 cos(omega t) from rest (pulse_mean 0: the flow reverses; a mean
@@ -274,6 +295,7 @@ studies:
       t_end: 2.0
       output_interval: 0.05
     case_notebooks: false
+    study_notebook: false
   pulsatile_channel_a4:
     description: "Pulsatile channel flow, alpha = 4 (period 0.098 s): two kernels x 20/40 across, 3.05 periods from rest"
     analysis: pulsatile
@@ -288,6 +310,7 @@ studies:
       t_end: 0.3
       output_interval: 0.005
     case_notebooks: false
+    study_notebook: false
   pulsatile_pipe_a4:
     description: "Womersley pipe flow, alpha = 4 (period 0.098 s): two kernels x 10/20 across, 3.05 periods from rest"
     analysis: pulsatile
@@ -298,6 +321,7 @@ studies:
       <<: *pulse4
       scene: pipe
     case_notebooks: false
+    study_notebook: false
   pulsatile_channel_a10_20:
     description: "Pulsatile channel flow, alpha = 10 and 20 (periods 15.7 and 3.9 ms): two kernels x 20/40 across, 0.04 s from rest (2.5 and 10.2 periods)"
     analysis: pulsatile
@@ -312,6 +336,7 @@ studies:
       t_end: 0.04
       output_interval: 0.0005
     case_notebooks: false
+    study_notebook: false
   pulsatile_pipe_a10_20:
     description: "Womersley pipe flow, alpha = 10 and 20 (periods 15.7 and 3.9 ms): two kernels x 10/20 across, 0.04 s from rest (2.5 and 10.2 periods)"
     analysis: pulsatile
@@ -323,6 +348,7 @@ studies:
       <<: *pulse10
       scene: pipe
     case_notebooks: false
+    study_notebook: false
 
   # ---- the open duct: inlet and outlet (scenes open_channel, open_pipe) ----
   # D = 1 mm, nu = 1e-6; Re = U D / nu with U the mean speed (channel v0 = 1.5 U, pipe 2 U).
@@ -341,6 +367,7 @@ studies:
       t_end: 1.0
       output_interval: 0.05
     case_notebooks: false
+    study_notebook: false
   open_pipe_hagen_poiseuille:
     description: "Open pipe (3D), pressure-driven: two pressure drops at 8 across, 3 D long, to nu t / D^2 = 0.3"
     analysis: open
@@ -354,6 +381,7 @@ studies:
       t_end: 0.3
       output_interval: 0.02
     case_notebooks: false
+    study_notebook: false
   # Development from a plug inflow: the domain about twice Durst's L_e plus 2 D, three
   # flow-through times; the case pages show the developing profile. 100 outputs: the
   # development length is read on the mean line of the last quarter of them (25 samples;
@@ -371,6 +399,7 @@ studies:
       t_end: 1.2
       output_interval: 0.012
     case_notebooks: true
+    study_notebook: false
   open_entrance_re50:
     description: "Open channel, plug inflow at Re 50: 10 across (20 across: config/convergence.yaml), 6 D long, 3.3 flow-through times"
     analysis: open
@@ -384,6 +413,7 @@ studies:
       t_end: 0.4
       output_interval: 0.004
     case_notebooks: false
+    study_notebook: false
   open_entrance_re100:
     description: "Open channel, plug inflow at Re 100: 10 across (20 across: config/convergence.yaml), 10 D long, 3 flow-through times"
     analysis: open
@@ -397,6 +427,7 @@ studies:
       t_end: 0.3
       output_interval: 0.003
     case_notebooks: false
+    study_notebook: false
   open_periodic_reference:
     description: "The periodic channel at the open channel's resolution, length and Re 1 (the cost reference)"
     analysis: open
@@ -409,3 +440,4 @@ studies:
       t_end: 1.0
       output_interval: 0.05
     case_notebooks: false
+    study_notebook: false

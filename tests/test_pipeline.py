@@ -75,6 +75,21 @@ def test_dry_run_of_the_default_config_plans_the_thesis_study(tmp_path):
     assert "results/thesis/cases/kernel=gaussian_particles=6400_diameter=0.001.nc" in result.stdout
 
 
+def test_a_study_without_its_notebooks_plans_its_cases_and_table_only(tmp_path):
+    """case_notebooks and study_notebook off: the study's simulations and table run, its
+    pages do not (the landing page links what exists)."""
+    config = {"studies": {
+        "shown": {"grid": {"kernel": ["quintic"]}, "fixed": dict(SHORT)},
+        "quiet": {"grid": {"kernel": ["quintic", "cubic"]}, "fixed": dict(SHORT),
+                  "case_notebooks": False, "study_notebook": False}}}
+    result = snakemake(tmp_path, "-n", config=config)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert job_counts(result) == {"simulate_case": 3, "aggregate_study": 2, "case_notebook": 1,
+                                  "study_notebook": 1, "landing_page": 1, "all": 1}
+    assert "results/report/quiet/study.html" not in result.stdout
+    assert "results/quiet/tables/cases.csv" in result.stdout
+
+
 def test_lint_is_clean(tmp_path):
     result = snakemake(tmp_path, "--lint")
     assert result.returncode == 0, result.stdout + result.stderr

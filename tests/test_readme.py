@@ -35,7 +35,8 @@ def test_quick_start_commands_are_the_ones_ci_and_reviewers_run():
 def test_config_example_is_the_shipped_thesis_study():
     example = yaml.safe_load(re.search(r"```yaml\n(.*?)```", README, re.S).group(1))
     shipped = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    for key in ("grid", "fixed", "threads", "compare_with_thesis", "case_notebooks"):
+    for key in ("grid", "fixed", "threads", "compare_with_thesis", "case_notebooks",
+                "study_notebook"):
         assert example["studies"]["thesis"][key] == shipped["studies"]["thesis"][key], key
     assert example["thesis_reference"] == shipped["thesis_reference"]
 

@@ -37,6 +37,9 @@ STUDY_OPTIONS = {
                             "description": "rebuild the thesis's Tables 5 and 6 from this study"},
     "case_notebooks": {"type": "boolean", "default": True,
                        "description": "render one case notebook per case"},
+    "study_notebook": {"type": "boolean", "default": True,
+                       "description": "render the study's own notebook (its tables and "
+                                      "figures; off where an analysis page shows the study)"},
     "analysis": {"type": "string", "enum": list(ANALYSES),
                  "description": "the analysis page this study feeds: tradeoff (speed "
                                 "against accuracy), stability (one axis of the stability "

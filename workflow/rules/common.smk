@@ -94,6 +94,11 @@ def thesis_reference(study):
     return []
 
 
+def study_pages(studies):
+    return [f"results/report/{study}/study.html" for study in studies
+            if STUDIES[study].get("study_notebook", True)]
+
+
 def case_pages(study):
     if not STUDIES[study].get("case_notebooks", True):
         return []

@@ -5,7 +5,7 @@ rule landing_page:
     input:
         cases_csv=expand("results/{study}/tables/cases.csv", study=STUDIES),
         thesis_csv=expand("results/{study}/tables/thesis_comparison.csv", study=STUDIES),
-        study_pages=expand("results/report/{study}/study.html", study=STUDIES),
+        study_pages=study_pages(STUDIES),
         case_pages=[page for study in STUDIES for page in case_pages(study)],
         # HTML fragments of workflow/rules/analysis.smk (none without its studies)
         sections=lambda wc: globals().get("LANDING_SECTIONS", []),

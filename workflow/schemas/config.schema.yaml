@@ -1110,6 +1110,11 @@ properties:
             type: boolean
             default: true
             description: render one case notebook per case
+          study_notebook:
+            type: boolean
+            default: true
+            description: render the study's own notebook (its tables and figures; off where an analysis
+              page shows the study)
           analysis:
             type: string
             enum:
