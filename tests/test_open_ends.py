@@ -114,9 +114,14 @@ def test_entrance_length_grows_with_reynolds_number(tmp_path, monkeypatch):
 
     monkeypatch.setattr(entrance_reference, "CELLS_ACROSS", 10)
     open_study._flat_inlet.cache_clear()
-    cases = open_study.case_table({f"re{re}": tmp_path / f"re{re}.nc" for re in lengths})
+    files = {f"re{re}": tmp_path / f"re{re}.nc" for re in lengths}
+    cases = open_study.case_table(files)
     table = open_study.entrance_lengths(cases)
     text = open_study.sentence(cases)
+    # the pipeline computes the table once (rule open_table) for the page and the landing
+    # section: its CSV gives the same sentence
+    open_study.write_table(tmp_path / "open.csv", files)
+    assert open_study.sentence(open_study.read_table(tmp_path / "open.csv")) == text
     open_study._flat_inlet.cache_clear()
     assert len(table) == 2
     for row in table.itertuples():

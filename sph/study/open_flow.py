@@ -328,11 +328,24 @@ def axial_figure(ds):
     return fig
 
 
-def write_landing_section(out: str | Path, case_files: Mapping[str, str | Path]) -> str:
+def write_table(out: str | Path, case_files: Mapping[str, str | Path]) -> pd.DataFrame:
+    """case_table written to ``out`` (CSV): computed once per pipeline run for the page and
+    the landing section (the flat-inlet solutions take ~8 s per Reynolds number)."""
+    table = case_table(case_files)
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    table.to_csv(out, index=False)
+    return table
+
+
+def read_table(path: str | Path) -> pd.DataFrame:
+    return pd.read_csv(path)
+
+
+def write_landing_section(out: str | Path, table: pd.DataFrame) -> str:
     from .report import _escape, write_fragment
 
     text = ("<h2 id='open'>The open duct: inlet and outlet</h2>\n"
-            f"<p>{_escape(sentence(case_table(case_files)))}</p>\n"
+            f"<p>{_escape(sentence(table))}</p>\n"
             "<p><a href='open/analysis.html'>Open duct page</a></p>\n")
     return write_fragment(out, text)
 

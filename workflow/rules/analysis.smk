@@ -231,9 +231,26 @@ OPEN_CASES = {f"{study}/{case}": f"results/{study}/cases/{case}.nc"
 
 if OPEN_STUDIES:
 
+    rule open_table:
+        input:
+            cases=list(OPEN_CASES.values()),
+        output:
+            "results/analysis/tables/open.csv",
+        params:
+            case_files=OPEN_CASES,
+        log:
+            "results/analysis/logs/open_table.log",
+        benchmark:
+            "results/analysis/benchmarks/open_table.tsv"
+        conda:
+            "../envs/sph.yaml"
+        script:
+            "../scripts/open_table.py"
+
     rule open_analysis:
         input:
             cases=list(OPEN_CASES.values()),
+            table="results/analysis/tables/open.csv",
             notebook=BASEDIR / "notebooks" / "open.ipynb",
         output:
             notebook="results/analysis/notebooks/open.ipynb",
@@ -242,6 +259,7 @@ if OPEN_STUDIES:
                         subcategory="Analysis"),
         params:
             parameters=lambda wc, input: {"case_files": resolved(OPEN_CASES),
+                                          "table_csv": str(Path(input.table).resolve()),
                                           "studies": OPEN_STUDIES},
         log:
             "results/analysis/logs/open.log",
@@ -254,12 +272,10 @@ if OPEN_STUDIES:
 
     rule open_section:
         input:
-            cases=list(OPEN_CASES.values()),
+            table="results/analysis/tables/open.csv",
             page="results/report/open/analysis.html",
         output:
             "results/report/sections/open.html",
-        params:
-            case_files=OPEN_CASES,
         log:
             "results/analysis/logs/open_section.log",
         benchmark:

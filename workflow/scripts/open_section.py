@@ -2,8 +2,8 @@
 logic in sph.study.open_flow."""
 import sys
 
-from sph.study.open_flow import write_landing_section
+from sph.study.open_flow import read_table, write_landing_section
 
 smk = snakemake  # noqa: F821 - injected by Snakemake
 sys.stderr = open(smk.log[0], "w")
-write_landing_section(out=smk.output[0], case_files=dict(smk.params.case_files))
+write_landing_section(out=smk.output[0], table=read_table(smk.input.table))
