@@ -120,8 +120,22 @@ def test_entrance_length_grows_with_reynolds_number(tmp_path, monkeypatch):
     text = open_study.sentence(cases)
     # the pipeline computes the table once (rule open_table) for the page and the landing
     # section: its CSV gives the same sentence
-    open_study.write_table(tmp_path / "open.csv", files)
+    open_study.write_table(tmp_path / "open.csv", files, tmp_path / "open.npz")
     assert open_study.sentence(open_study.read_table(tmp_path / "open.csv")) == text
+    # and stores the flat-inlet solutions it used, which the page then reads, not solves
+    solved = {r.reynolds: open_study.flat_inlet(r.scene, r.reynolds) for r in table.itertuples()}
+    open_study._flat_inlet.cache_clear()
+
+    def no_solve(*args, **kwargs):
+        raise AssertionError("solved again")
+
+    monkeypatch.setattr(entrance_reference, "development", no_solve)
+    monkeypatch.setattr(open_study, "_STORED", {})
+    assert open_study.load_references(tmp_path / "open.npz") == 2
+    for reynolds, solution in solved.items():
+        stored = open_study.flat_inlet(table.scene.iloc[0], reynolds)
+        np.testing.assert_array_equal(stored.ratio, solution.ratio)
+        assert stored.length_over_d() == solution.length_over_d()
     open_study._flat_inlet.cache_clear()
     assert len(table) == 2
     for row in table.itertuples():

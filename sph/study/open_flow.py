@@ -44,10 +44,19 @@ def _flat_inlet(reynolds: float, axisymmetric: bool) -> entrance_reference.Devel
     return entrance_reference.development(reynolds, axisymmetric)
 
 
+#: flat-inlet solutions read from a file of write_table's (load_references), by key
+_STORED: dict[tuple[float, bool], entrance_reference.Development] = {}
+
+
+def _key(scene: str, reynolds: float) -> tuple[float, bool]:
+    return float(f"{reynolds:.10g}"), _axisymmetric(scene)
+
+
 def flat_inlet(scene: str, reynolds: float) -> entrance_reference.Development:
     """The flat-inlet Navier-Stokes development of the scene's duct at ``reynolds``
-    (cached: several resolutions share one)."""
-    return _flat_inlet(float(f"{reynolds:.10g}"), _axisymmetric(scene))
+    (cached: several resolutions share one; read from a file by load_references)."""
+    key = _key(scene, reynolds)
+    return _STORED[key] if key in _STORED else _flat_inlet(*key)
 
 
 def case_row(ds, case: str) -> dict:
@@ -328,13 +337,43 @@ def axial_figure(ds):
     return fig
 
 
-def write_table(out: str | Path, case_files: Mapping[str, str | Path]) -> pd.DataFrame:
-    """case_table written to ``out`` (CSV): computed once per pipeline run for the page and
-    the landing section (the flat-inlet solutions take ~8 s per Reynolds number)."""
+def write_table(out: str | Path, case_files: Mapping[str, str | Path],
+                references: str | Path | None = None) -> pd.DataFrame:
+    """case_table written to ``out`` (CSV), and the flat-inlet solutions its plug cases
+    use to ``references`` (.npz; load_references): computed once per pipeline run for the
+    page and the landing section (the solutions take ~8 s per Reynolds number)."""
     table = case_table(case_files)
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     table.to_csv(out, index=False)
+    if references is not None:
+        arrays = {}
+        plug = table[(table.get("inlet") == "plug") & (table.status == "completed")]
+        for k, (scene, reynolds) in enumerate(sorted(set(zip(plug.scene, plug.reynolds)))):
+            solution = flat_inlet(scene, reynolds)
+            arrays.update({f"{k}_scene": np.array(scene), f"{k}_reynolds": np.array(reynolds),
+                           **{f"{k}_{name}": np.asarray(getattr(solution, name))
+                              for name in _DEVELOPMENT_FIELDS}})
+        np.savez(references, **arrays)
     return table
+
+
+_DEVELOPMENT_FIELDS = ("x_over_d", "ratio", "developed_centreline", "flux", "reynolds",
+                       "axisymmetric", "iterations")
+
+
+def load_references(path: str | Path) -> int:
+    """Make flat_inlet return the solutions of a write_table file; returns how many."""
+    with np.load(path) as stored:
+        count = len({name.split("_", 1)[0] for name in stored.files})
+        for k in range(count):
+            fields = {name: stored[f"{k}_{name}"] for name in _DEVELOPMENT_FIELDS}
+            for name in ("developed_centreline", "reynolds"):
+                fields[name] = float(fields[name])
+            fields["axisymmetric"], fields["iterations"] = (bool(fields["axisymmetric"]),
+                                                            int(fields["iterations"]))
+            key = _key(str(stored[f"{k}_scene"]), float(stored[f"{k}_reynolds"]))
+            _STORED[key] = entrance_reference.Development(**fields)
+    return count
 
 
 def read_table(path: str | Path) -> pd.DataFrame:

@@ -235,7 +235,8 @@ if OPEN_STUDIES:
         input:
             cases=list(OPEN_CASES.values()),
         output:
-            "results/analysis/tables/open.csv",
+            table="results/analysis/tables/open.csv",
+            references="results/analysis/tables/open_flat_inlet.npz",
         params:
             case_files=OPEN_CASES,
         log:
@@ -251,6 +252,7 @@ if OPEN_STUDIES:
         input:
             cases=list(OPEN_CASES.values()),
             table="results/analysis/tables/open.csv",
+            references="results/analysis/tables/open_flat_inlet.npz",
             notebook=BASEDIR / "notebooks" / "open.ipynb",
         output:
             notebook="results/analysis/notebooks/open.ipynb",
@@ -260,6 +262,7 @@ if OPEN_STUDIES:
         params:
             parameters=lambda wc, input: {"case_files": resolved(OPEN_CASES),
                                           "table_csv": str(Path(input.table).resolve()),
+                                          "references": str(Path(input.references).resolve()),
                                           "studies": OPEN_STUDIES},
         log:
             "results/analysis/logs/open.log",

@@ -6,4 +6,5 @@ from sph.study.open_flow import write_table
 
 smk = snakemake  # noqa: F821 - injected by Snakemake
 sys.stderr = open(smk.log[0], "w")
-write_table(out=smk.output[0], case_files=dict(smk.params.case_files))
+write_table(out=smk.output.table, case_files=dict(smk.params.case_files),
+            references=smk.output.references)
