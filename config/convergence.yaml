@@ -4,13 +4,22 @@
 #
 #   snakemake --cores 2 --configfile config/extended.yaml config/convergence.yaml
 #
-# Only the added cases run; the extended ones are reused (their jobs took 1069 s summed,
-# about 9 minutes on 2 cores, in the last full run): the open channel's development at 20
-# across (Re 10, 50, 100: the convergence of the development length), the open pipe's
+# Only the added cases run; the extended ones are reused (their jobs took about 1150 s
+# summed, about 10 minutes on 2 cores, in the last full runs): the open channel's
+# Hagen-Poiseuille flow and development at 20 across (Re 10, 50, 100: the convergence of
+# the development length), the Womersley pipe at alpha 10 and 20 at 20 across, the open pipe's
 # development at Re 10 (3D), 10 flow-through times of both inlets (the ends' long-run
 # health), the planar channel against the round pipe (the thesis's grid at 17 and 29
 # particles across) and the thesis's fixed h at 2500 particles.
 studies:
+  open_hagen_poiseuille:
+    description: "Open channel, pressure-driven: two pressure drops x 10/20 across, 5 D long, from rest to nu t / D^2 = 1"
+    grid:
+      particles_across: [10, 20]
+  pulsatile_pipe_a10_20:
+    description: "Womersley pipe flow, alpha = 10 and 20 (periods 15.7 and 3.9 ms): two kernels x 10/20 across, 0.04 s from rest (2.5 and 10.2 periods)"
+    grid:
+      particles_across: [10, 20]
   open_entrance_re10:
     description: "Open channel, plug inflow at Re 10: 10/20 across, 4 D long, 3 flow-through times"
     grid:

@@ -338,12 +338,12 @@ studies:
     case_notebooks: false
     study_notebook: false
   pulsatile_pipe_a10_20:
-    description: "Womersley pipe flow, alpha = 10 and 20 (periods 15.7 and 3.9 ms): two kernels x 10/20 across, 0.04 s from rest (2.5 and 10.2 periods)"
+    description: "Womersley pipe flow, alpha = 10 and 20 (periods 15.7 and 3.9 ms): two kernels at 10 across (20 across: config/convergence.yaml), 0.04 s from rest (2.5 and 10.2 periods)"
     analysis: pulsatile
     grid:
       womersley: [10.0, 20.0]
       kernel: [quintic, wendland]
-      particles_across: [10, 20]
+      particles_across: [10]
     fixed:
       <<: *pulse10
       scene: pipe
@@ -355,11 +355,11 @@ studies:
   # Hagen-Poiseuille: pressure-driven at Re 1 and 0.5 (channel) and 1 and 0.5 (pipe), from rest
   # to nu t / D^2 = 1 (channel) and 0.3 (pipe: its slowest mode decays 2.3x faster).
   open_hagen_poiseuille:
-    description: "Open channel, pressure-driven: two pressure drops x 10/20 across, 5 D long, from rest to nu t / D^2 = 1"
+    description: "Open channel, pressure-driven: two pressure drops at 10 across (20 across: config/convergence.yaml), 5 D long, from rest to nu t / D^2 = 1"
     analysis: open
     grid:
       v0: [7.5e-4, 1.5e-3]
-      particles_across: [10, 20]
+      particles_across: [10]
     fixed: &open
       scene: open_channel
       inlet: pressure

@@ -279,6 +279,7 @@ def test_convergence_overlay_only_adds_cases_to_the_extended_config():
     added = {(name, case) for name, cases in merged_cases.items() for case in cases
              if case not in extended_cases.get(name, {})}
     assert {name for name, _ in added} == {
+        "open_hagen_poiseuille", "pulsatile_pipe_a10_20",
         "open_entrance_re10", "open_entrance_re50", "open_entrance_re100", "lean_fixed_h",
         "open_pipe_entrance_re10", "open_health_pressure", "open_health_plug", "channel_pipe"}
     for name in ("open_entrance_re10", "open_entrance_re50", "open_entrance_re100"):
