@@ -4,7 +4,8 @@
 #   snakemake --cores 2 --configfile config/extended.yaml
 #
 # (a --configfile replaces config/config.yaml, so the thesis study is repeated
-# here). It is sized to finish within 15 minutes on 2 cores. What was left out
+# here). It is sized to finish in about 15 minutes on 2 cores with numba's loops
+# cached (README, Cost; a machine's first run compiles them too). What was left out
 # to fit (the finer resolutions that show convergence, the long runs and the
 # costliest grids) is config/convergence.yaml, an overlay run on top of this one:
 #
