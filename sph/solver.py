@@ -247,10 +247,11 @@ class CompileClock(numba_events.Listener):
 
 
 def relax(system: System, scene: scenes.Scene, p: dict, info: dict,
-          compile_clock: CompileClock) -> dict:
+          compile_clock: CompileClock | None = None) -> dict:
     """The relaxation stage before t = 0 (sph.regularisation.relax), then the scene's
     initial velocity and pressure at the settled positions. Returns what to record (its
-    seconds without numba's compilation)."""
+    seconds without the compilation ``compile_clock`` counts, if given)."""
+    compile_clock = CompileClock() if compile_clock is None else compile_clock
     if not info["relaxation_on"]:
         return dict(relaxation_applied="none", relaxation_iterations=0,
                     relaxation_initial_residual=math.nan, relaxation_residual=math.nan,
