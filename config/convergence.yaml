@@ -1,4 +1,4 @@
-# Convergence overlay: what config/extended.yaml leaves out to finish within 15
+# Convergence overlay: what config/extended.yaml leaves out to finish in about 15
 # minutes on 2 cores. Run it on top of the extended config (the files merge, this
 # one last: a study named in both takes this file's values, lists replaced whole):
 #
