@@ -17,9 +17,10 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-#: attributes, variables and table columns that legitimately differ between
-#: two runs of the same case (how long it took, numba's compilation included, when, where: a Slurm job sees the cores
-#: of its allocation, so cpu_cores_available, threads_used and a threads warning differ)
+#: attributes, variables and table columns that legitimately differ between two runs of
+#: the same case (how long it took, numba's compilation included, when, where: a Slurm job
+#: sees the cores of its allocation, so cpu_cores_available, threads_used and a threads
+#: warning differ)
 VOLATILE = {"wall_seconds", "compile_seconds", "relaxation_seconds", "history",
             "date_created", "hostname", "cpu_cores_available", "threads_used", "warnings"}
 
