@@ -12,6 +12,7 @@ percent from them where it blends its limits.
 """
 from __future__ import annotations
 
+import dataclasses
 from functools import lru_cache
 from pathlib import Path
 from typing import Mapping
@@ -350,29 +351,26 @@ def write_table(out: str | Path, case_files: Mapping[str, str | Path],
         plug = table[(table.get("inlet") == "plug") & (table.status == "completed")]
         for k, (scene, reynolds) in enumerate(sorted(set(zip(plug.scene, plug.reynolds)))):
             solution = flat_inlet(scene, reynolds)
-            arrays.update({f"{k}_scene": np.array(scene), f"{k}_reynolds": np.array(reynolds),
-                           **{f"{k}_{name}": np.asarray(getattr(solution, name))
-                              for name in _DEVELOPMENT_FIELDS}})
+            arrays.update({f"{k}_{field.name}": np.asarray(getattr(solution, field.name))
+                           for field in dataclasses.fields(solution)})
         np.savez(references, **arrays)
     return table
 
 
-_DEVELOPMENT_FIELDS = ("x_over_d", "ratio", "developed_centreline", "flux", "reynolds",
-                       "axisymmetric", "iterations")
-
-
 def load_references(path: str | Path) -> int:
-    """Make flat_inlet return the solutions of a write_table file; returns how many."""
+    """Make flat_inlet return the solutions of a write_table file (each keyed by its own
+    Reynolds number and geometry); returns how many."""
     with np.load(path) as stored:
         count = len({name.split("_", 1)[0] for name in stored.files})
         for k in range(count):
-            fields = {name: stored[f"{k}_{name}"] for name in _DEVELOPMENT_FIELDS}
-            for name in ("developed_centreline", "reynolds"):
-                fields[name] = float(fields[name])
-            fields["axisymmetric"], fields["iterations"] = (bool(fields["axisymmetric"]),
-                                                            int(fields["iterations"]))
-            key = _key(str(stored[f"{k}_scene"]), float(stored[f"{k}_reynolds"]))
-            _STORED[key] = entrance_reference.Development(**fields)
+            fields = {field.name: stored[f"{k}_{field.name}"]
+                      for field in dataclasses.fields(entrance_reference.Development)}
+            fields.update(developed_centreline=float(fields["developed_centreline"]),
+                          reynolds=float(fields["reynolds"]),
+                          axisymmetric=bool(fields["axisymmetric"]),
+                          iterations=int(fields["iterations"]))
+            _STORED[fields["reynolds"], fields["axisymmetric"]] = \
+                entrance_reference.Development(**fields)
     return count
 
 
