@@ -162,8 +162,10 @@ class System:
         if self.antuono:
             self.lagged["grad_rho"] = Extrapolated(self.grad_rho)
         shifting = self.shift_diffusivity > 0.0
-        # concentration gradient, grad u and grad rho of the shift (row per particle)
-        self.shift_sums = np.zeros((fluid if shifting else 1, 2 * dim + dim * dim))
+        # concentration gradient, grad u, grad rho and the net rate's weights g of the
+        # shift (row per particle: regularisation.shift_sums)
+        self.shift_sums = np.zeros((fluid if shifting else 1,
+                                    regularisation.shift_sum_columns(dim)))
         self.w_dx = regularisation.kernel_at_spacing(self, self.dx) if self.dx > 0 else 1.0
         # the shift velocity dv and the rates (grad u) . dv, (grad rho) . dv it implies
         self.shift_velocity = np.zeros((fluid if shifting else 1, dim))
@@ -313,8 +315,9 @@ class System:
     def shift_particles(self, dt):
         """delta-plus shifting by dr = dt dv, dv = -K grad C (sph.regularisation), at the
         drifted positions and the predicted velocity, with the Taylor correction of the
-        velocity and of a continuity density along dr. One explicit (forward Euler) shift
-        per step, after the drift: at the default diffusivity of a flow without walls it
+        velocity and of a continuity density along dr, and the shift's net continuity rate
+        spread over the fluid (regularisation.net_shift_rate). One explicit (forward Euler)
+        shift per step, after the drift: at the default diffusivity of a flow without walls it
         removes the finest disorder in one step, which no explicit second-order
         integration of dv does stably (Heun or midpoint shifts were second order in dt
         but unstable there, and 5x less accurate for the vortex at half that diffusivity).
@@ -332,7 +335,8 @@ class System:
         self.vel[:n] += dt * self.shift_du
         self.vforce[:n] += dt * self.shift_du
         if not self.summation:
-            self.rho[:n] += dt * self.shift_drho
+            net = regularisation.net_shift_rate(self.shift_sums, self.shift_velocity, n)
+            self.rho[:n] += dt * (self.shift_drho[:n] + net / n)
         moved = regularisation.apply_shift(self.pos, dt * self.shift_velocity, n, self.periods,
                                            self.nlist.reference)
         self.calls["shift"] += 1

@@ -8,7 +8,18 @@ Gather loops like sph.equations (every loop writes only its own particle's entry
   D = A h U dt (Sun's CFL Ma (2h)^2 with U the reference speed), R = 0.2, n = 4, and the
   velocity (and a continuity density) corrected by the Taylor step dr . grad (Lind 2012
   sect. 3.3). Wall particles count in the concentration gradient; a particle never moves
-  more than half of its distance to the surface of any wall neighbour towards it.
+  more than half of its distance to the surface of any wall neighbour towards it. A
+  continuity density also gets the shift's own rate, sum_b m_b (dv_a - dv_b) . grad_a W_ab,
+  summed over the fluid and spread as a uniform rate (net_shift_rate): the continuity rate
+  of the fluid velocity sums to the kernel sum's rate only for particles that move with
+  it, so without this the density's total drifts from the kernel sum's of the same
+  positions (channel Re 100 from a random layout, 12 across: +8.3 % in 0.22 s; 40 across:
+  stopped at a density deviation of 0.1 at t = 0.40 s), and in an open duct the particles
+  gather towards the outlet (channel Re 100, 10 across: +9 % there, the outflow 7 % slow).
+  The rate particle by particle, which would make the density the kernel sum's, carries
+  the disorder's noise that the continuity density exists to avoid: measured (random,
+  40 across, t = 0.2 s) error_l2 1.6-2.6 %, 0.46-0.92 % smoothed over a support, 0.12-0.24 %
+  spread uniformly.
 * Density diffusion (Molteni & Colagrossi 2009, CPC 180, eq. 9): drho_a/dt +=
   2 delta h c0 sum_b V_b (rho_a - rho_b) (r_ab . grad_a W_ab) / r_ab^2 over fluid
   neighbours (zero flux through the walls); the pair term times V_a is antisymmetric, so
@@ -87,12 +98,18 @@ def shift_displacement(particles, pairs, walls, smoothing, coefficient, w_dx, ca
                        particles, pairs, walls, periods, dr)
 
 
+def shift_sum_columns(dim: int) -> int:
+    """Columns of shift_sums' rows: concentration gradient, grad u, grad rho, g."""
+    return 3 * dim + dim * dim
+
+
 @njit(parallel=True, cache=True, fastmath=PAIR_MATH)
 def shift_sums(particles, pairs, smoothing, w_dx, sums):
     """Row a of ``sums``: the concentration gradient sum_b V_b (1 + R (W/W_dx)^n)
     grad_a W_ab, then grad u = sum_b V_b (u_b - u_a) grad_a W_ab row by row, then
     grad rho likewise (V_b = m_b / rho_b; walls count, with their extrapolated velocity
-    and density), what shift_velocity turns into the run's shift."""
+    and density), then g_a = sum_b (m_b + m_a [b fluid]) grad_a W_ab (net_shift_rate):
+    what shift_velocity turns into the run's shift."""
     pos = particles.pos
     vel = particles.vel
     mass = particles.mass
@@ -106,17 +123,21 @@ def shift_sums(particles, pairs, smoothing, w_dx, sums):
     norm = norm_w / h
     inv_h = 1.0 / h
     three = len(periods) == 3
-    for a in prange(particles.n_fluid):
+    n_fluid = particles.n_fluid
+    for a in prange(n_fluid):
         c0 = c1 = c2 = 0.0
         u00 = u01 = u02 = u10 = u11 = u12 = u20 = u21 = u22 = 0.0
         d0 = d1 = d2 = 0.0
-        ua, va, wa, rho_a = vel[a, 0], vel[a, 1], third(vel, a, periods), rho[a]
+        g0 = g1 = g2 = 0.0
+        ua, va, wa, rho_a, m_a = vel[a, 0], vel[a, 1], third(vel, a, periods), rho[a], mass[a]
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
             rx, ry, rz, r = separation(pos, a, b, periods)
             q = r * inv_h
-            vw = mass[b] / rho[b] * norm * shape_derivative(code, q) * inverse_or_zero(r)
+            dw = norm * shape_derivative(code, q) * inverse_or_zero(r)
+            vw = mass[b] / rho[b] * dw
             cw = vw * anti_clustering(code, q, norm_w, w_dx)
+            gw = (mass[b] + m_a if b < n_fluid else mass[b]) * dw
             e0 = (vel[b, 0] - ua) * vw
             e1 = (vel[b, 1] - va) * vw
             e = (rho[b] - rho_a) * vw
@@ -128,6 +149,8 @@ def shift_sums(particles, pairs, smoothing, w_dx, sums):
             u11 += e1 * ry
             d0 += e * rx
             d1 += e * ry
+            g0 += gw * rx
+            g1 += gw * ry
             if three:  # numba compiles the 2D loop without these
                 e2 = (vel[b, 2] - wa) * vw
                 c2 += cw * rz
@@ -137,11 +160,12 @@ def shift_sums(particles, pairs, smoothing, w_dx, sums):
                 u21 += e2 * ry
                 u22 += e2 * rz
                 d2 += e * rz
+                g2 += gw * rz
         if three:
             _store(sums, a, (c0, c1, c2, u00, u01, u02, u10, u11, u12, u20, u21, u22, d0, d1,
-                             d2))
+                             d2, g0, g1, g2))
         else:
-            _store(sums, a, (c0, c1, u00, u01, u10, u11, d0, d1))
+            _store(sums, a, (c0, c1, u00, u01, u10, u11, d0, d1, g0, g1))
 
 
 @njit(cache=True, inline="always")
@@ -172,6 +196,20 @@ def shift_velocity(particles, pairs, walls, periods, sums, coefficient, cap, dt,
         for e in range(dim):
             total += sums[a, dim + dim * dim + e] * dv[a, e]
         drho[a] = total
+
+
+@njit(cache=True)
+def net_shift_rate(sums, dv, n_fluid):
+    """The shift's net continuity rate over the fluid, sum_a sum_b m_b (dv_a - dv_b) .
+    grad_a W_ab (dv_b = 0 for walls), as sum_a dv_a . g_a with g_a from shift_sums (swap a
+    and b in the fluid pairs: grad_b W_ba = -grad_a W_ab), without a second pair pass."""
+    dim = dv.shape[1]
+    first = sums.shape[1] - dim
+    total = 0.0
+    for a in range(n_fluid):
+        for c in range(dim):
+            total += dv[a, c] * sums[a, first + c]
+    return total
 
 
 @njit(cache=True, inline="always")

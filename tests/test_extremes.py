@@ -149,3 +149,18 @@ def test_channel_at_re_100_is_accurate_with_the_defaults_and_not_without_the_bac
     ds = run(kernel=kernel, v0=0.1)
     assert ds.attrs["status"] == "completed" and final_error(ds) < 0.01
     assert final_error(run(kernel=kernel, v0=0.1, background_pressure=0.0)) > 0.02
+
+
+@pytest.mark.parametrize("layout,jitter", [("random", 0.0), ("lattice", 0.2)])
+def test_channel_at_re_100_from_disorder_is_accurate_at_40_across_with_the_defaults(
+        layout, jitter):
+    """Issue 15's disorder target: Re 100, 40 across, to t = 0.5 s, default settings, within
+    1 % at every output. Measured 0.24 % (random, largest at the first output) and 0.21 %
+    (jitter 0.2). Before the shifted continuity density kept the kernel sum's total
+    (sph.regularisation.net_shift_rate) the random start drifted to a density deviation of
+    0.1 and was stopped as diverged at t = 0.40 s."""
+    ds = sph.run(dict(kernel="quintic", particles_across=40, length_ratio=0, v0=0.1,
+                      t_end=0.5, output_interval=0.05, layout=layout, jitter=jitter,
+                      threads=2))
+    assert ds.attrs["status"] == "completed"
+    assert float(ds["error_l2"].max()) < 0.01
