@@ -5,12 +5,13 @@
 #   snakemake --cores 2 --configfile config/extended.yaml config/convergence.yaml
 #
 # Only the added cases run; the extended ones are reused (their jobs took about 1150 s
-# summed, about 10 minutes on 2 cores, in the last full runs): the open channel's
-# Hagen-Poiseuille flow and development at 20 across (Re 10, 50, 100: the convergence of
-# the development length), the Womersley pipe at alpha 10 and 20 at 20 across, the open pipe's
-# development at Re 10 (3D), 10 flow-through times of both inlets (the ends' long-run
-# health), the planar channel against the round pipe (the thesis's grid at 17 and 29
-# particles across) and the thesis's fixed h at 2500 particles.
+# summed, about 10 minutes on 2 cores, in the last full runs, and the open pipe at Re 50
+# about 9 min more on one core): the open channel's Hagen-Poiseuille flow and development
+# at 20 across (Re 10, 50, 100: the convergence of the development length), the Womersley
+# pipe at alpha 10 and 20 at 20 across, the open pipe's development at Re 10 and 50 (3D),
+# 10 flow-through times of both inlets (the ends' long-run health), the planar channel
+# against the round pipe (the thesis's grid at 17 and 29 particles across) and the
+# thesis's fixed h at 2500 particles.
 studies:
   open_hagen_poiseuille:
     description: "Open channel, pressure-driven: two pressure drops x 10/20 across, 5 D long, from rest to nu t / D^2 = 1"
@@ -48,6 +49,20 @@ studies:
       length_ratio: 3.0
       t_end: 1.0
       output_interval: 0.01
+    case_notebooks: false
+    study_notebook: false
+  open_pipe_entrance_re50:
+    description: "Open pipe (3D), plug inflow at Re 50: 8 across, 6 D long (Durst's L_e about 3 D plus the developed window), 3 flow-through times; about 9 min on one core"
+    analysis: open
+    grid:
+      particles_across: [8]
+    fixed:
+      scene: open_pipe
+      inlet: plug
+      v0: 0.1
+      length_ratio: 6.0
+      t_end: 0.36
+      output_interval: 0.0036
     case_notebooks: false
     study_notebook: false
   # Long-run health: 10 flow-through times (L / U) of each kind of inlet, 10 across.

@@ -258,8 +258,8 @@ def test_convergence_overlay_only_adds_cases_to_the_extended_config():
     """config/convergence.yaml merged over config/extended.yaml (as Snakemake merges two
     --configfile's): the merged config is valid, every extended case stays a case with the
     same parameters (so only the added cases run), and what was left out of the extended
-    run comes back: the 20-across development, the open pipe's development, the long runs
-    and the channel against the pipe."""
+    run comes back: the 20-across development, the open pipe's development (Re 10 and 50),
+    the long runs and the channel against the pipe."""
     import copy
 
     import yaml
@@ -281,13 +281,15 @@ def test_convergence_overlay_only_adds_cases_to_the_extended_config():
     assert {name for name, _ in added} == {
         "open_hagen_poiseuille", "pulsatile_pipe_a10_20",
         "open_entrance_re10", "open_entrance_re50", "open_entrance_re100", "lean_fixed_h",
-        "open_pipe_entrance_re10", "open_health_pressure", "open_health_plug", "channel_pipe"}
+        "open_pipe_entrance_re10", "open_pipe_entrance_re50", "open_health_pressure",
+        "open_health_plug", "channel_pipe"}
     for name in ("open_entrance_re10", "open_entrance_re50", "open_entrance_re100"):
         assert sorted(c["particles_across"] for c in merged_cases[name].values()) == [10, 20]
         assert [c["particles_across"] for c in extended_cases[name].values()] == [10]
     assert study.analysis_studies(merged["studies"], "scenes") == ["channel_pipe"]
     assert set(merged["studies"]["channel_pipe"]["grid"]["scene"]) == {"poiseuille", "pipe"}
-    assert {c["scene"] for c in merged_cases["open_pipe_entrance_re10"].values()} == {"open_pipe"}
+    for name in ("open_pipe_entrance_re10", "open_pipe_entrance_re50"):
+        assert {c["scene"] for c in merged_cases[name].values()} == {"open_pipe"}
 
 
 def test_cost_model_recovers_startup_step_and_particle_costs():
