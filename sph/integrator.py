@@ -171,6 +171,8 @@ class System:
         self.shift_velocity = np.zeros((fluid if shifting else 1, dim))
         self.shift_du = np.zeros_like(self.shift_velocity)
         self.shift_drho = np.zeros(len(self.shift_velocity))
+        # mean continuity density less mean kernel sum at the first shift (keep_kernel_sum_mean)
+        self.kernel_sum_offset = None
         # a driven wall's surface velocity is wall_velocity at factor 1 times the driving's
         # factor; its acceleration enters the quadratic wall model (None: walls do not accelerate)
         self.wall_acceleration = None
@@ -315,9 +317,8 @@ class System:
     def shift_particles(self, dt):
         """delta-plus shifting by dr = dt dv, dv = -K grad C (sph.regularisation), at the
         drifted positions and the predicted velocity, with the Taylor correction of the
-        velocity and of a continuity density along dr, and the shift's net continuity rate
-        spread over the fluid (regularisation.net_shift_rate). One explicit (forward Euler)
-        shift per step, after the drift: at the default diffusivity of a flow without walls it
+        velocity and of a continuity density along dr, whose mean then follows the kernel
+        sum's (keep_kernel_sum_mean). One explicit (forward Euler) shift per step, after the drift: at the default diffusivity of a flow without walls it
         removes the finest disorder in one step, which no explicit second-order
         integration of dv does stably (Heun or midpoint shifts were second order in dt
         but unstable there, and 5x less accurate for the vortex at half that diffusivity).
@@ -335,13 +336,27 @@ class System:
         self.vel[:n] += dt * self.shift_du
         self.vforce[:n] += dt * self.shift_du
         if not self.summation:
-            net = regularisation.net_shift_rate(self.shift_sums, self.shift_velocity, n)
-            self.rho[:n] += dt * (self.shift_drho[:n] + net / n)
+            self.rho[:n] += dt * self.shift_drho[:n]
+            self.keep_kernel_sum_mean()
         moved = regularisation.apply_shift(self.pos, dt * self.shift_velocity, n, self.periods,
                                            self.nlist.reference)
         self.calls["shift"] += 1
         if moved >= 0.5 * self.skin:
             self.update_neighbours()
+
+    def keep_kernel_sum_mean(self) -> None:
+        """Shift every free particle's continuity density by one amount so that their mean
+        stays the mean of their kernel sums (shift_sums' last column) plus its offset at the
+        first shift. Shifted particles do not move with the velocity whose continuity rate
+        the density integrates, so without this the mean drifts from the particles' own
+        kernel sum (sph.regularisation). Free: every fluid particle but the open ends'
+        buffers, whose state the ends set."""
+        n = self.n_fluid
+        free = slice(0, n) if self.open_ends is None else self.open_ends.free()
+        gap = self.rho[free].mean() - self.shift_sums[free, -1].mean()
+        if self.kernel_sum_offset is None:
+            self.kernel_sum_offset = gap
+        self.rho[free] -= gap - self.kernel_sum_offset
 
     def renumber_fluid(self, index: np.ndarray) -> None:
         """The fluid particles become those at ``index`` of the current ones (each kept,

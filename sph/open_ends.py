@@ -175,6 +175,10 @@ class OpenEnds:
         slope = float(np.mean((offset - mean_x) * (values - mean_p)) / spread) if spread > 0 else 0.0
         return float(mean_p - slope * mean_x), slope
 
+    def free(self) -> np.ndarray:
+        """Indices of the fluid rows whose state the ends do not set (not in a buffer)."""
+        return np.flatnonzero(self.kind == FLUID)
+
     def hold_shift(self, shift_velocity, shift_du, shift_drho) -> None:
         """Buffer particles are not shifted: their state is the ends' (a truncated support
         at a buffer's outer end would shift them outwards, leaving voids)."""

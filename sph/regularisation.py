@@ -9,17 +9,18 @@ Gather loops like sph.equations (every loop writes only its own particle's entry
   velocity (and a continuity density) corrected by the Taylor step dr . grad (Lind 2012
   sect. 3.3). Wall particles count in the concentration gradient; a particle never moves
   more than half of its distance to the surface of any wall neighbour towards it. A
-  continuity density also gets the shift's own rate, sum_b m_b (dv_a - dv_b) . grad_a W_ab,
-  summed over the fluid and spread as a uniform rate (net_shift_rate): the continuity rate
-  of the fluid velocity sums to the kernel sum's rate only for particles that move with
-  it, so without this the density's total drifts from the kernel sum's of the same
-  positions (channel Re 100 from a random layout, 12 across: +8.3 % in 0.22 s; 40 across:
-  stopped at a density deviation of 0.1 at t = 0.40 s), and in an open duct the particles
-  gather towards the outlet (channel Re 100, 10 across: +9 % there, the outflow 7 % slow).
-  The rate particle by particle, which would make the density the kernel sum's, carries
-  the disorder's noise that the continuity density exists to avoid: measured (random,
-  40 across, t = 0.2 s) error_l2 1.6-2.6 %, 0.46-0.92 % smoothed over a support, 0.12-0.24 %
-  spread uniformly.
+  continuity density's mean over the free fluid is then kept at the mean of the kernel
+  sums sum_b m_b W_ab of the same positions (walls included), plus its offset at the first
+  shift (System.keep_kernel_sum_mean, one amount for every particle): the continuity rate
+  of the fluid velocity sums to the kernel sum's rate only for particles that move with it,
+  so without this the mean drifts (channel Re 100 from a random layout, 12 across: +8.3 %
+  in 0.22 s; 40 across: stopped at a density deviation of 0.1 at t = 0.40 s), and in an
+  open duct the particles gather towards the outlet (channel Re 100, 10 across: +9 %
+  there, the outflow 7 % slow). The kernel sum particle by particle would carry the
+  disorder's noise that the continuity density exists to avoid (with the shift's rate
+  sum_b m_b (dv_a - dv_b) . grad W_ab per particle: error_l2 1.6-2.6 % at 40 across). That
+  rate summed and spread uniformly mended the channel but drove the Wendland vortex's mean
+  down until it diverged: its shift, at the stability cap, is too large a step for a rate.
 * Density diffusion (Molteni & Colagrossi 2009, CPC 180, eq. 9): drho_a/dt +=
   2 delta h c0 sum_b V_b (rho_a - rho_b) (r_ab . grad_a W_ab) / r_ab^2 over fluid
   neighbours (zero flux through the walls); the pair term times V_a is antisymmetric, so
@@ -47,7 +48,7 @@ import numpy as np
 from numba import njit, prange
 
 from .equations import (PAIR_MATH, anti_clustering, inverse_or_zero, kernel_norm,
-                        minimum_image, separation, third, wrap)
+                        minimum_image, outside, separation, third, wrap)
 from .kernels import shape, shape_derivative
 
 
@@ -99,8 +100,8 @@ def shift_displacement(particles, pairs, walls, smoothing, coefficient, w_dx, ca
 
 
 def shift_sum_columns(dim: int) -> int:
-    """Columns of shift_sums' rows: concentration gradient, grad u, grad rho, g."""
-    return 3 * dim + dim * dim
+    """Columns of shift_sums' rows: concentration gradient, grad u, grad rho, kernel sum."""
+    return 2 * dim + dim * dim + 1
 
 
 @njit(parallel=True, cache=True, fastmath=PAIR_MATH)
@@ -108,8 +109,8 @@ def shift_sums(particles, pairs, smoothing, w_dx, sums):
     """Row a of ``sums``: the concentration gradient sum_b V_b (1 + R (W/W_dx)^n)
     grad_a W_ab, then grad u = sum_b V_b (u_b - u_a) grad_a W_ab row by row, then
     grad rho likewise (V_b = m_b / rho_b; walls count, with their extrapolated velocity
-    and density), then g_a = sum_b (m_b + m_a [b fluid]) grad_a W_ab (net_shift_rate):
-    what shift_velocity turns into the run's shift."""
+    and density), then the kernel sum sum_b m_b W_ab (self and walls included):
+    what shift_velocity turns into the run's shift, and the density's mean."""
     pos = particles.pos
     vel = particles.vel
     mass = particles.mass
@@ -119,25 +120,26 @@ def shift_sums(particles, pairs, smoothing, w_dx, sums):
     code = smoothing.code
     h = smoothing.h
     periods = smoothing.periods
+    support = smoothing.support
     norm_w = kernel_norm(smoothing.sigma, h, periods)
     norm = norm_w / h
     inv_h = 1.0 / h
     three = len(periods) == 3
-    n_fluid = particles.n_fluid
-    for a in prange(n_fluid):
+    self_shape = shape(code, 0.0)
+    for a in prange(particles.n_fluid):
         c0 = c1 = c2 = 0.0
         u00 = u01 = u02 = u10 = u11 = u12 = u20 = u21 = u22 = 0.0
         d0 = d1 = d2 = 0.0
-        g0 = g1 = g2 = 0.0
-        ua, va, wa, rho_a, m_a = vel[a, 0], vel[a, 1], third(vel, a, periods), rho[a], mass[a]
+        kernel_sum = mass[a] * self_shape
+        ua, va, wa, rho_a = vel[a, 0], vel[a, 1], third(vel, a, periods), rho[a]
         for k in range(offsets[a], offsets[a + 1]):
             b = neighbours[k]
             rx, ry, rz, r = separation(pos, a, b, periods)
             q = r * inv_h
-            dw = norm * shape_derivative(code, q) * inverse_or_zero(r)
-            vw = mass[b] / rho[b] * dw
+            vw = mass[b] / rho[b] * norm * shape_derivative(code, q) * inverse_or_zero(r)
             cw = vw * anti_clustering(code, q, norm_w, w_dx)
-            gw = (mass[b] + m_a if b < n_fluid else mass[b]) * dw
+            if not outside(code, q, support):
+                kernel_sum += mass[b] * shape(code, q)
             e0 = (vel[b, 0] - ua) * vw
             e1 = (vel[b, 1] - va) * vw
             e = (rho[b] - rho_a) * vw
@@ -149,8 +151,6 @@ def shift_sums(particles, pairs, smoothing, w_dx, sums):
             u11 += e1 * ry
             d0 += e * rx
             d1 += e * ry
-            g0 += gw * rx
-            g1 += gw * ry
             if three:  # numba compiles the 2D loop without these
                 e2 = (vel[b, 2] - wa) * vw
                 c2 += cw * rz
@@ -160,12 +160,12 @@ def shift_sums(particles, pairs, smoothing, w_dx, sums):
                 u21 += e2 * ry
                 u22 += e2 * rz
                 d2 += e * rz
-                g2 += gw * rz
+        kernel_sum *= norm_w
         if three:
             _store(sums, a, (c0, c1, c2, u00, u01, u02, u10, u11, u12, u20, u21, u22, d0, d1,
-                             d2, g0, g1, g2))
+                             d2, kernel_sum))
         else:
-            _store(sums, a, (c0, c1, u00, u01, u10, u11, d0, d1, g0, g1))
+            _store(sums, a, (c0, c1, u00, u01, u10, u11, d0, d1, kernel_sum))
 
 
 @njit(cache=True, inline="always")
@@ -196,20 +196,6 @@ def shift_velocity(particles, pairs, walls, periods, sums, coefficient, cap, dt,
         for e in range(dim):
             total += sums[a, dim + dim * dim + e] * dv[a, e]
         drho[a] = total
-
-
-@njit(cache=True)
-def net_shift_rate(sums, dv, n_fluid):
-    """The shift's net continuity rate over the fluid, sum_a sum_b m_b (dv_a - dv_b) .
-    grad_a W_ab (dv_b = 0 for walls), as sum_a dv_a . g_a with g_a from shift_sums (swap a
-    and b in the fluid pairs: grad_b W_ba = -grad_a W_ab), without a second pair pass."""
-    dim = dv.shape[1]
-    first = sums.shape[1] - dim
-    total = 0.0
-    for a in range(n_fluid):
-        for c in range(dim):
-            total += dv[a, c] * sums[a, first + c]
-    return total
 
 
 @njit(cache=True, inline="always")

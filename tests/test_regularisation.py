@@ -112,67 +112,72 @@ def test_shifting_run_conserves_mass_and_keeps_particles_inside():
     assert system.calls["shift"] == 50
 
 
-def test_net_shift_rate_is_the_shifts_continuity_rate_summed_over_the_fluid():
-    """net_shift_rate (one dot product per particle, from shift_sums' weights) equals the
-    pair sum sum_a sum_b m_b (dv_a - dv_b) . grad_a W_ab (walls dv = 0) computed pair by
-    pair, for unequal masses and an arbitrary dv, in 2D and 3D, with walls."""
+def test_shift_sums_last_column_is_the_kernel_sum_with_self_and_walls():
+    """shift_sums' last column is sum_b m_b W_ab over every neighbour (fluid and wall) plus
+    the particle's own m_a W(0), computed pair by pair here, for unequal masses, in 2D and
+    3D, with walls."""
     for params in (dict(CHANNEL, jitter=0.3, relaxation="none"),
                    dict(scene="pipe", kernel="wendland", particles_across=6, t_end=0.01,
                         output_interval=0.01, jitter=0.2, relaxation="none")):
         system, _, _ = system_of(params)
         n, dim = system.n_fluid, system.dim
-        rng = np.random.default_rng(1)
-        system.mass[:n] *= 1.0 + 0.1 * rng.random(n)
+        system.mass[:n] *= 1.0 + 0.1 * np.random.default_rng(1).random(n)
         sums = np.zeros((n, regularisation.shift_sum_columns(dim)))
         regularisation.shift_sums(system.particles(), system.pairs(), system.smoothing(),
                                   system.w_dx, sums)
-        dv = rng.normal(size=(n, dim))
         smoothing, pairs = system.smoothing(), system.pairs()
         periods = np.asarray(smoothing.periods)
-        norm = kernel_norm(smoothing.sigma, smoothing.h, smoothing.periods) / smoothing.h
-        total = 0.0
+        span = np.where(periods > 0, periods, 1.0)
+        norm = kernel_norm(smoothing.sigma, smoothing.h, smoothing.periods)
+        support = smoothing.support
+        expected = np.empty(n)
         for a in range(n):
             b = pairs.neighbours[pairs.offsets[a]:pairs.offsets[a + 1]]
             r = system.pos[a] - system.pos[b]
-            span = np.where(periods > 0, periods, 1.0)
             r -= np.where(periods > 0, periods * np.round(r / span), 0.0)
-            distance = np.sqrt((r * r).sum(axis=1))
-            dw = system.mass[b] * norm * np.array(
-                [kernels.shape_derivative(smoothing.code, q) for q in distance / smoothing.h]
-            ) / distance
-            dv_b = np.where((b < n)[:, None], dv[np.minimum(b, n - 1)], 0.0)
-            total += float((dw * ((dv[a] - dv_b) * r).sum(axis=1)).sum())
-        assert regularisation.net_shift_rate(sums, dv, n) == pytest.approx(total, rel=1e-12)
+            q = np.sqrt((r * r).sum(axis=1)) / smoothing.h
+            w = np.array([kernels.shape(smoothing.code, x) if x < support else 0.0 for x in q])
+            expected[a] = norm * (system.mass[a] * kernels.shape(smoothing.code, 0.0)
+                                  + (system.mass[b] * w).sum())
+        assert np.allclose(sums[:, -1], expected, rtol=1e-12, atol=0.0)
 
 
-def test_shifted_continuity_density_keeps_the_kernel_sums_total():
-    """Channel at Re 100 from a random layout, 12 across, 3000 steps (0.22 s): the mean of
-    the continuity density follows the mean of the kernel sum sum_b m_b W_ab of the same
-    positions. Without the shift's net rate it drifts 8.3 % above it in that time (the
-    continuity rate of the fluid velocity alone, summed, is not the kernel sum's: the
-    shift moves the particles, measured), with it 3e-5; 1e-3 is a tenth of the density
-    deviation of a weakly compressible run (Ma^2 = 0.01)."""
-    info = solver.plan(dict(CHANNEL, layout="random", v0=0.1, t_end=1.0, output_interval=1.0))
+def label_over_kernel_sum(system):
+    """Mean continuity density over the mean kernel sum of the same positions (fluid
+    only, sph.equations.summation_density), the system's state left as it was."""
+    n = system.n_fluid
+    label = system.rho[:n].copy()
+    saved = system.p.copy(), system.inv_rho.copy(), system.p_over_rho2.copy()
+    equations.summation_density(system.particles(), system.pairs(), system.smoothing(),
+                                system.eos())
+    kernel_sum = system.rho[:n].mean()
+    system.rho[:n] = label
+    system.p[:], system.inv_rho[:], system.p_over_rho2[:] = saved
+    return label.mean() / kernel_sum
+
+
+@pytest.mark.parametrize("params,steps", [
+    (dict(CHANNEL, layout="random", v0=0.1, t_end=1.0, output_interval=1.0), 3000),
+    (dict(BOX, kernel="wendland", t_end=100.0, output_interval=100.0), 180)])
+def test_shifted_continuity_density_keeps_the_kernel_sums_mean(params, steps):
+    """The mean of a shifted run's continuity density follows the mean of the kernel sum
+    of the same positions (System.keep_kernel_sum_mean). Measured, old -> now, the change of
+    their ratio: the channel at Re 100 from a random layout, 12 across, 3000 steps (0.22 s),
+    +8.3 % -> 1.5e-5 (at 40 across the run was stopped at a density deviation of 0.1,
+    t = 0.40 s); the Wendland vortex, 16 across, 180 steps (100 s), +4.8e-3 -> 3e-5. A net
+    rate of the shift added instead (sum_b m_b (dv_a - dv_b) . grad W_ab, summed) mended the
+    channel but drove the vortex's mean 11 % down: its shift, at the stability cap, is too
+    large a step for a rate. 1e-3 is a tenth of the density deviation a weakly compressible
+    run allows (Ma^2 = 0.01)."""
+    info = solver.plan(params)
     system, scene = solver.build_system(info)
     solver.relax(system, scene, info["params"], info)
-    solver.start(system, scene_density=False)
-    n = system.n_fluid
-
-    def label_over_kernel_sum():
-        label = system.rho[:n].copy()
-        saved = system.p.copy(), system.inv_rho.copy(), system.p_over_rho2.copy()
-        equations.summation_density(system.particles(), system.pairs(), system.smoothing(),
-                                    system.eos())
-        kernel_sum = system.rho[:n].mean()
-        system.rho[:n] = label
-        system.p[:], system.inv_rho[:], system.p_over_rho2[:] = saved
-        return label.mean() / kernel_sum
-
-    start = label_over_kernel_sum()
+    solver.start(system, scene_density=scene.initial_pressure is not None)
     assert info["shifting_on"] and info["density_method"] == "continuity"
-    for _ in range(3000):
+    start = label_over_kernel_sum(system)
+    for _ in range(steps):
         system.step(info["dt"])
-    assert abs(label_over_kernel_sum() / start - 1.0) < 1e-3
+    assert abs(label_over_kernel_sum(system) / start - 1.0) < 1e-3
 
 
 def diffusion_rate(system, delta=0.1, antuono=False):
