@@ -117,6 +117,23 @@ def test_error_figures_of_a_study_whose_only_case_failed_stay_drawable():
     assert fig.axes[0].get_yscale() == "linear"
 
 
+def test_error_against_particles_of_a_study_without_the_metric_stays_drawable():
+    """The landing page's figure of a study whose scene has no thesis metric (the vortex:
+    error_thesis is NaN for every case) and one of whose kernels diverged at every
+    resolution (the extended run of 454ee8d): the completed line has no drawn point, so
+    neither axis may turn logarithmic (matplotlib raised on drawing, and the report
+    stopped)."""
+    import pandas as pd
+
+    cases = pd.DataFrame({"kernel": ["quintic"] * 3 + ["wendland"] * 3,
+                          "diameter": [0.1] * 6, "fluid_particles": [256, 625, 2500] * 2,
+                          "status": ["completed"] * 3 + ["diverged"] * 3,
+                          "error_thesis_final": [float("nan")] * 6})
+    fig = plotting.error_vs_particles(cases)
+    fig.canvas.draw()
+    assert fig.axes[0].get_xscale() == fig.axes[0].get_yscale() == "linear"
+
+
 def test_error_time_overlay_one_line_per_case(runs, tmp_path):
     _, timeseries = _tables(runs, tmp_path)
     (ax,) = plotting.error_time_overlay(timeseries, metric="error_l2").axes

@@ -195,10 +195,13 @@ def _log_errors(ax) -> None:
 
 
 def _has_positive(ax, axis: str) -> bool:
-    """Whether a line or a data-placed marker of ``ax`` has a finite positive ``axis`` value."""
+    """Whether a drawn point of a line, or a data-placed marker, of ``ax`` has a finite
+    positive ``axis`` value (a line's point with a NaN coordinate is not drawn and sets no
+    limit: a log axis over those alone has no range, and matplotlib raises on drawing)."""
     column = 0 if axis == "x" else 1
-    values = [np.asarray(line.get_xydata(), float)[:, column] for line in ax.lines
+    points = [np.asarray(line.get_xydata(), float) for line in ax.lines
               if line.get_transform() == ax.transData and len(line.get_xdata())]
+    values = [xy[np.isfinite(xy).all(axis=1), column] for xy in points]
     values += [np.asarray(c.get_offsets(), float)[:, column] for c in ax.collections
                if c.get_offset_transform() == ax.transData and len(c.get_offsets())]
     return any(((v > 0) & np.isfinite(v)).any() for v in values)
