@@ -100,10 +100,11 @@ TENSILE_R, TENSILE_N = 0.2, 4  # Sun et al. 2017's anti-clustering term (Monagha
 
 
 @njit(cache=True, inline="always")
-def anti_clustering(kcode, q, norm_w, w_dx):
+def anti_clustering(kshape, norm_w, w_dx):
     """1 + R (W(q) / W(dx))^n, the weight of the shifting's concentration gradient
-    (sph.regularisation); norm_w = sigma / h^dim."""
-    ratio = norm_w * shape(kcode, q) / w_dx
+    (sph.regularisation), from the kernel's shape f(q) = W(q) / norm_w (sph.kernels.shape,
+    which the caller may need as well); norm_w = sigma / h^dim."""
+    ratio = norm_w * kshape / w_dx
     return 1.0 + TENSILE_R * ratio**TENSILE_N
 
 

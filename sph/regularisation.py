@@ -48,7 +48,7 @@ import numpy as np
 from numba import njit, prange
 
 from .equations import (PAIR_MATH, anti_clustering, inverse_or_zero, kernel_norm,
-                        minimum_image, outside, separation, third, wrap)
+                        minimum_image, separation, third, wrap)
 from .kernels import shape, shape_derivative
 
 
@@ -91,7 +91,7 @@ def shift_displacement(particles, pairs, walls, smoothing, coefficient, w_dx, ca
             q = r * inv_h
             volume = fluid_volume if fluid_volume > 0.0 else mass[b] / rho[b]
             f = (volume * norm * shape_derivative(code, q) * inverse_or_zero(r)
-                 * anti_clustering(code, q, norm_w, w_dx))
+                 * anti_clustering(shape(code, q), norm_w, w_dx))
             gx += f * rx
             gy += f * ry
             gz += f * rz
@@ -120,7 +120,6 @@ def shift_sums(particles, pairs, smoothing, w_dx, sums):
     code = smoothing.code
     h = smoothing.h
     periods = smoothing.periods
-    support = smoothing.support
     norm_w = kernel_norm(smoothing.sigma, h, periods)
     norm = norm_w / h
     inv_h = 1.0 / h
@@ -137,9 +136,9 @@ def shift_sums(particles, pairs, smoothing, w_dx, sums):
             rx, ry, rz, r = separation(pos, a, b, periods)
             q = r * inv_h
             vw = mass[b] / rho[b] * norm * shape_derivative(code, q) * inverse_or_zero(r)
-            cw = vw * anti_clustering(code, q, norm_w, w_dx)
-            if not outside(code, q, support):
-                kernel_sum += mass[b] * shape(code, q)
+            kshape = shape(code, q)  # zero beyond the support
+            cw = vw * anti_clustering(kshape, norm_w, w_dx)
+            kernel_sum += mass[b] * kshape
             e0 = (vel[b, 0] - ua) * vw
             e1 = (vel[b, 1] - va) * vw
             e = (rho[b] - rho_a) * vw
