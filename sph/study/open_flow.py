@@ -227,8 +227,8 @@ def sentence(table: pd.DataFrame) -> str:
 
 
 def _downstream_text(row) -> str:
-    """The entrance sentence's note on the developed flow near the outlet (the open ends'
-    known defect: particles that gather there with their density unchanged)."""
+    """The entrance sentence's note on the developed flow near the outlet (where particles
+    that gather with their density unchanged would show: README, open ends)."""
     centre = getattr(row, "centreline_against_inflow", np.nan)
     if not np.isfinite(centre):
         return ""
