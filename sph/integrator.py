@@ -317,8 +317,8 @@ class System:
     def shift_particles(self, dt):
         """delta-plus shifting by dr = dt dv, dv = -K grad C (sph.regularisation), at the
         drifted positions and the predicted velocity, with the Taylor correction of the
-        velocity and of a continuity density along dr, whose mean then follows the kernel
-        sum's (keep_kernel_sum_mean). One explicit (forward Euler) shift per step, after the drift: at the default diffusivity of a flow without walls it
+        velocity and of a continuity density along dr, whose mean then follows the rule of
+        keep_continuity_mean. One explicit (forward Euler) shift per step, after the drift: at the default diffusivity of a flow without walls it
         removes the finest disorder in one step, which no explicit second-order
         integration of dv does stably (Heun or midpoint shifts were second order in dt
         but unstable there, and 5x less accurate for the vortex at half that diffusivity).
@@ -337,12 +337,28 @@ class System:
         self.vforce[:n] += dt * self.shift_du
         if not self.summation:
             self.rho[:n] += dt * self.shift_drho[:n]
-            self.keep_kernel_sum_mean()
+            self.keep_continuity_mean(dt)
         moved = regularisation.apply_shift(self.pos, dt * self.shift_velocity, n, self.periods,
                                            self.nlist.reference)
         self.calls["shift"] += 1
         if moved >= 0.5 * self.skin:
             self.update_neighbours()
+
+    def keep_continuity_mean(self, dt) -> None:
+        """The shifted continuity density's mean, one rule for every flow. Where walls or
+        open ends bound the fluid, the continuity rate exchanges volume across that
+        boundary and the shift moves particles against it, so the mean follows the
+        particles' own kernel sums (keep_kernel_sum_mean). A fully periodic fluid has no
+        such exchange: its continuity rate conserves the mean, while the mean kernel sum
+        moves with the disorder alone (a lattice's is a partition of unity, a disordered
+        layout's is larger), so there the shift's Taylor step is kept from changing the
+        mean (the Wendland vortex, 25 across: 2.9 % with the kernel sums' mean, 1.97 %
+        with this)."""
+        n = self.n_fluid
+        if self.n_total == n and self.open_ends is None:
+            self.rho[:n] -= dt * self.shift_drho[:n].mean()
+        else:
+            self.keep_kernel_sum_mean()
 
     def keep_kernel_sum_mean(self) -> None:
         """Shift every free particle's continuity density by one amount so that their mean

@@ -8,19 +8,22 @@ Gather loops like sph.equations (every loop writes only its own particle's entry
   D = A h U dt (Sun's CFL Ma (2h)^2 with U the reference speed), R = 0.2, n = 4, and the
   velocity (and a continuity density) corrected by the Taylor step dr . grad (Lind 2012
   sect. 3.3). Wall particles count in the concentration gradient; a particle never moves
-  more than half of its distance to the surface of any wall neighbour towards it. A
-  continuity density's mean over the free fluid is then kept at the mean of the kernel
-  sums sum_b m_b W_ab of the same positions (walls included), plus its offset at the first
-  shift (System.keep_kernel_sum_mean, one amount for every particle): the continuity rate
-  of the fluid velocity sums to the kernel sum's rate only for particles that move with it,
-  so without this the mean drifts (channel Re 100 from a random layout, 12 across: +8.3 %
-  in 0.22 s; 40 across: stopped at a density deviation of 0.1 at t = 0.40 s), and in an
-  open duct the particles gather towards the outlet (channel Re 100, 10 across: +9 %
-  there, the outflow 7 % slow). The kernel sum particle by particle would carry the
-  disorder's noise that the continuity density exists to avoid (with the shift's rate
-  sum_b m_b (dv_a - dv_b) . grad W_ab per particle: error_l2 1.6-2.6 % at 40 across). That
-  rate summed and spread uniformly mended the channel but drove the Wendland vortex's mean
-  down until it diverged: its shift, at the stability cap, is too large a step for a rate.
+  more than half of its distance to the surface of any wall neighbour towards it. Where
+  walls or open ends bound the fluid, a continuity density's mean over the free fluid is
+  then kept at the mean of the kernel sums sum_b m_b W_ab of the same positions (walls
+  included), plus its offset at the first shift (System.keep_continuity_mean, one amount
+  for every particle): the continuity rate of the fluid velocity sums to the kernel sum's
+  rate only for particles that move with it, so without this the mean drifts (channel
+  Re 100 from a random layout, 12 across: +8.3 % in 0.22 s; 40 across: stopped at a
+  density deviation of 0.1 at t = 0.40 s), and in an open duct the particles gather
+  towards the outlet (channel Re 100, 10 across: +9 % there, the outflow 7 % slow). In a
+  fully periodic fluid the Taylor step is kept from changing the mean instead (the mean
+  kernel sum moves with the disorder alone there). The kernel sum particle by particle
+  would carry the disorder's noise that the continuity density exists to avoid (with the
+  shift's rate sum_b m_b (dv_a - dv_b) . grad W_ab per particle: error_l2 1.6-2.6 % at 40
+  across). That rate summed and spread uniformly mended the channel but drove the Wendland
+  vortex's mean down until it diverged: its shift, at the stability cap, is too large a
+  step for a rate.
 * Density diffusion (Molteni & Colagrossi 2009, CPC 180, eq. 9): drho_a/dt +=
   2 delta h c0 sum_b V_b (rho_a - rho_b) (r_ab . grad_a W_ab) / r_ab^2 over fluid
   neighbours (zero flux through the walls); the pair term times V_a is antisymmetric, so

@@ -157,7 +157,7 @@ def test_channel_at_re_100_from_disorder_is_accurate_at_40_across_with_the_defau
     """Issue 15's disorder target: Re 100, 40 across, to t = 0.5 s, default settings, within
     1 % at every output. Measured 0.24 % (random, largest at the first output) and 0.21 %
     (jitter 0.2). Before the shifted continuity density's mean followed the kernel sum's
-    (sph.integrator.System.keep_kernel_sum_mean) the random start drifted to a density
+    (sph.integrator.System.keep_continuity_mean) the random start drifted to a density
     deviation of 0.1 and was stopped as diverged at t = 0.40 s."""
     ds = sph.run(dict(kernel="quintic", particles_across=40, length_ratio=0, v0=0.1,
                       t_end=0.5, output_interval=0.05, layout=layout, jitter=jitter,

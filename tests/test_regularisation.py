@@ -156,28 +156,47 @@ def label_over_kernel_sum(system):
     return label.mean() / kernel_sum
 
 
-@pytest.mark.parametrize("params,steps", [
-    (dict(CHANNEL, layout="random", v0=0.1, t_end=1.0, output_interval=1.0), 3000),
-    (dict(BOX, kernel="wendland", t_end=100.0, output_interval=100.0), 180)])
-def test_shifted_continuity_density_keeps_the_kernel_sums_mean(params, steps):
-    """The mean of a shifted run's continuity density follows the mean of the kernel sum
-    of the same positions (System.keep_kernel_sum_mean). Measured, old -> now, the change of
-    their ratio: the channel at Re 100 from a random layout, 12 across, 3000 steps (0.22 s),
-    +8.3 % -> 1.5e-5 (at 40 across the run was stopped at a density deviation of 0.1,
-    t = 0.40 s); the Wendland vortex, 16 across, 180 steps (100 s), +4.8e-3 -> 3e-5. A net
-    rate of the shift added instead (sum_b m_b (dv_a - dv_b) . grad W_ab, summed) mended the
-    channel but drove the vortex's mean 11 % down: its shift, at the stability cap, is too
-    large a step for a rate. 1e-3 is a tenth of the density deviation a weakly compressible
-    run allows (Ma^2 = 0.01)."""
-    info = solver.plan(params)
+def test_shifted_continuity_density_of_a_walled_flow_keeps_the_kernel_sums_mean():
+    """Where walls bound the fluid, the mean of a shifted run's continuity density follows
+    the mean of the kernel sum of the same positions (System.keep_continuity_mean). The
+    channel at Re 100 from a random layout, 12 across, 3000 steps (0.22 s): the change of
+    their ratio was +8.3 % without it (at 40 across the run was stopped at a density
+    deviation of 0.1, t = 0.40 s), 1.5e-5 with it. A net rate of the shift added instead
+    (sum_b m_b (dv_a - dv_b) . grad W_ab, summed) mended the channel but drove the Wendland
+    vortex's mean 11 % down: its shift, at the stability cap, is too large a step for a
+    rate. 1e-3 is a tenth of the density deviation a weakly compressible run allows
+    (Ma^2 = 0.01)."""
+    info = solver.plan(dict(CHANNEL, layout="random", v0=0.1, t_end=1.0, output_interval=1.0))
     system, scene = solver.build_system(info)
     solver.relax(system, scene, info["params"], info)
     solver.start(system, scene_density=scene.initial_pressure is not None)
     assert info["shifting_on"] and info["density_method"] == "continuity"
     start = label_over_kernel_sum(system)
-    for _ in range(steps):
+    for _ in range(3000):
         system.step(info["dt"])
     assert abs(label_over_kernel_sum(system) / start - 1.0) < 1e-3
+
+
+def test_shift_of_a_periodic_fluid_leaves_the_continuity_density_mean_unchanged():
+    """In a fully periodic fluid (the Wendland vortex, 16 across, after 60 steps of
+    disorder) the shift's Taylor step moves each continuity density but not their mean
+    (System.keep_continuity_mean): the continuity rate conserves it, and the kernel sums'
+    mean would move with the disorder alone (25 across: error_l2 2.9 % with it, 1.97 %
+    with this rule). The Taylor step's own mean is checked to be far above round-off, so the test
+    sees the rule."""
+    system, _, info = system_of(dict(BOX, kernel="wendland", t_end=100.0,
+                                     output_interval=100.0))
+    assert info["shifting_on"] and info["density_method"] == "continuity"
+    assert system.n_total == system.n_fluid and system.open_ends is None
+    dt = info["dt"]
+    for _ in range(60):
+        system.step(dt)
+    n = system.n_fluid
+    before = system.rho[:n].copy()
+    system.shift_particles(dt)
+    taylor_mean = dt * system.shift_drho[:n].mean()
+    assert abs(taylor_mean) > 1e-9 * before.mean()  # measured 2.9e-7
+    assert system.rho[:n].mean() == pytest.approx(before.mean(), rel=1e-14)
 
 
 def diffusion_rate(system, delta=0.1, antuono=False):
