@@ -318,8 +318,9 @@ class System:
         """delta-plus shifting by dr = dt dv, dv = -K grad C (sph.regularisation), at the
         drifted positions and the predicted velocity, with the Taylor correction of the
         velocity and of a continuity density along dr, whose mean then follows the rule of
-        keep_continuity_mean. One explicit (forward Euler) shift per step, after the drift: at the default diffusivity of a flow without walls it
-        removes the finest disorder in one step, which no explicit second-order
+        keep_continuity_mean. One explicit (forward Euler) shift per step, after the drift:
+        at the default diffusivity of a flow without walls it removes the finest disorder
+        in one step, which no explicit second-order
         integration of dv does stably (Heun or midpoint shifts were second order in dt
         but unstable there, and 5x less accurate for the vortex at half that diffusivity).
         So a shifted run is first order in dt, its change per halving of dt far below its
@@ -352,7 +353,7 @@ class System:
         such exchange: its continuity rate conserves the mean, while the mean kernel sum
         moves with the disorder alone (a lattice's is a partition of unity, a disordered
         layout's is larger), so there the shift's Taylor step is kept from changing the
-        mean (the Wendland vortex, 25 across: 2.9 % with the kernel sums' mean, 1.97 %
+        mean (the Wendland vortex, 25 across: 2.9 % with the kernel sums' mean, 1.96 %
         with this)."""
         n = self.n_fluid
         if self.n_total == n and self.open_ends is None:

@@ -181,7 +181,7 @@ def test_shift_of_a_periodic_fluid_leaves_the_continuity_density_mean_unchanged(
     """In a fully periodic fluid (the Wendland vortex, 16 across, after 60 steps of
     disorder) the shift's Taylor step moves each continuity density but not their mean
     (System.keep_continuity_mean): the continuity rate conserves it, and the kernel sums'
-    mean would move with the disorder alone (25 across: error_l2 2.9 % with it, 1.97 %
+    mean would move with the disorder alone (25 across: error_l2 2.9 % with it, 1.96 %
     with this rule). The Taylor step's own mean is checked to be far above round-off, so the test
     sees the rule."""
     system, _, info = system_of(dict(BOX, kernel="wendland", t_end=100.0,
