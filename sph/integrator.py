@@ -162,8 +162,8 @@ class System:
         if self.antuono:
             self.lagged["grad_rho"] = Extrapolated(self.grad_rho)
         shifting = self.shift_diffusivity > 0.0
-        # concentration gradient, grad u, grad rho and the net rate's weights g of the
-        # shift (row per particle: regularisation.shift_sums)
+        # concentration gradient, grad u, grad rho and the kernel sum of the shift (row
+        # per particle: regularisation.shift_sums)
         self.shift_sums = np.zeros((fluid if shifting else 1,
                                     regularisation.shift_sum_columns(dim)))
         self.w_dx = regularisation.kernel_at_spacing(self, self.dx) if self.dx > 0 else 1.0

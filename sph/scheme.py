@@ -14,7 +14,8 @@ of the same case run to t2.
   more neighbours off a lattice;
 * shifting: on for disordered particles, with the diffusivity K = A h U within its
   explicit stability limit; A = 4 (Sun et al. 2017) in a walled flow, 16 in a flow
-  without walls, a continuity density's mean kept at the kernel sum's (sph.regularisation);
+  without walls; a continuity density's mean follows the kernel sums' where walls or open
+  ends bound the fluid and is kept in a fully periodic one (sph.regularisation);
   relaxation before t = 0: for a disordered start;
 * density: the continuity equation, with delta-SPH diffusion, for disordered particles
   (their kernel sum carries the disorder as pressure noise, rho c0^2 dC, which nothing
