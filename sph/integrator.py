@@ -104,6 +104,7 @@ class System:
     skin: float  # m
     corrected: bool  # Laplacian correction of the viscous term
     shift_diffusivity: float = 0.0  # K of the shift velocity -K grad C, m^2/s (0 = no shifting)
+    shift_heun: bool = False  # Heun's rule for the shift (shift_particles), else forward Euler
     delta: float = 0.0  # density diffusion coefficient (continuity density; 0 = off)
     dx: float = 0.0  # mean particle spacing, m
     antuono: bool = False  # density diffusion with Antuono et al. 2010's gradient term
@@ -171,6 +172,9 @@ class System:
         self.shift_velocity = np.zeros((fluid if shifting else 1, dim))
         self.shift_du = np.zeros_like(self.shift_velocity)
         self.shift_drho = np.zeros(len(self.shift_velocity))
+        # Heun's shift: the sums and rates at the step's start (start_shift)
+        self.shift_start = (np.zeros_like(self.shift_sums), np.zeros_like(self.shift_velocity),
+                            np.zeros_like(self.shift_du), np.zeros_like(self.shift_drho))
         # mean continuity density less mean kernel sum at the first shift (keep_kernel_sum_mean)
         self.kernel_sum_offset = None
         # a driven wall's surface velocity is wall_velocity at factor 1 times the driving's
@@ -292,12 +296,15 @@ class System:
         A time-dependent driving is set for t_{n+1} before the force pass (drive), so the
         step integrates it by the same trapezoidal rule, second order."""
         n = self.n_fluid
+        shifting = self.shift_diffusivity > 0.0
+        if shifting and self.shift_heun:
+            self.start_shift(dt)
         moved = equations.kick_drift(self.pos, self.vel, self.vforce, self.acc, n, dt,
                                      self.periods, self.nlist.reference)
         if moved >= 0.5 * self.skin:
             self.update_neighbours()
         self.steps_taken += 1
-        if self.shift_diffusivity > 0.0:
+        if shifting:
             self.shift_particles(dt)
         if not self.summation:
             if self.drho_previous is None:
@@ -315,37 +322,89 @@ class System:
         equations.kick(self.vel, self.acc, n, 0.5 * dt)
 
     def shift_particles(self, dt):
-        """delta-plus shifting by dr = dt dv, dv = -K grad C (sph.regularisation), at the
-        drifted positions and the predicted velocity, with the Taylor correction of the
-        velocity and of a continuity density along dr, whose mean then follows the rule of
-        keep_continuity_mean. One explicit (forward Euler) shift per step, after the drift:
-        at the default diffusivity of a flow without walls it removes the finest disorder
-        in one step, which no explicit second-order
-        integration of dv does stably (Heun or midpoint shifts were second order in dt
-        but unstable there, and 5x less accurate for the vortex at half that diffusivity).
-        So a shifted run is first order in dt, its change per halving of dt far below its
-        error (tests/test_scheme.py)."""
+        """delta-plus shifting: the particles move relative to the fluid with the shift
+        velocity dv = -K grad C (sph.regularisation), after the drift and before the force
+        pass, the velocity and a continuity density with them by their Taylor rates
+        (grad u) . dv and (grad rho) . dv; the density's mean then follows
+        keep_continuity_mean. Two time rules (``shift_integrator``):
+
+        * forward Euler (the default): one shift by dt dv, dv at the drifted positions, one
+          shift pass a step. First order in dt: at the default diffusivity of a flow
+          without walls (K dt / h^2 = 1.09) it removes the finest disorder in one step;
+        * Heun (heun_shift): second order, a second shift pass a step (+41 % a step on the
+          Taylor-Green bench); the same real stability interval, and stable at that K.
+
+        Measured, Taylor-Green Re 100, t v0/L = 2, L2 / L1 / decay error, forward Euler ->
+        Heun at the default step: quintic 50 across 0.158 / 0.119 / 0.196 % -> 0.175 /
+        0.154 / 0.285 % (L2 with smaller steps: Heun 0.140 % at half the step, forward
+        Euler 0.146 and 0.159 % at a quarter and an eighth); Wendland 50 across 0.80 ->
+        1.17 %, 1.26 and 1.27 % with either at a quarter of the step
+        (forward Euler's lower error at the default step is its first-order time error);
+        quintic 25 across 0.398 -> 0.546 %, Wendland 25 across 1.96 -> 1.98 %. The profile
+        change per halving of dt_factor (25 across, 50 steps) shrinks 1.66x with forward
+        Euler, 4.05x with Heun (tests/test_scheme.py). The walled channel at Re 100 from a
+        random layout stays first order with either (2.01x): something else there is, one
+        part of it the kernel-sum mean's offset, taken after the first step (from the
+        initial state instead: 2.64x)."""
+        if self.shift_heun:
+            self.heun_shift(dt)
+            return
         n = self.n_fluid
-        regularisation.shift_sums(self.particles(), self.pairs(), self.smoothing(), self.w_dx,
-                                  self.shift_sums)
-        regularisation.shift_velocity(self.particles(), self.pairs(), self.walls(),
-                                      self.periods, self.shift_sums, self.shift_diffusivity,
-                                      0.05 * self.dx / dt, dt, self.shift_velocity,
-                                      self.shift_du, self.shift_drho)
-        if self.open_ends is not None:
-            self.open_ends.hold_shift(self.shift_velocity, self.shift_du, self.shift_drho)
+        self.shift_rates(dt, self.shift_sums, self.shift_velocity, self.shift_du,
+                         self.shift_drho)
         self.vel[:n] += dt * self.shift_du
         self.vforce[:n] += dt * self.shift_du
         if not self.summation:
             self.rho[:n] += dt * self.shift_drho[:n]
-            self.keep_continuity_mean(dt)
-        moved = regularisation.apply_shift(self.pos, dt * self.shift_velocity, n, self.periods,
-                                           self.nlist.reference)
+            self.keep_continuity_mean(dt, self.shift_drho[:n])
+        self.move_by_shift(dt * self.shift_velocity)
         self.calls["shift"] += 1
+
+    def start_shift(self, dt):
+        """Heun's first shift rates, at the positions the step starts from."""
+        self.shift_rates(dt, *self.shift_start)
+
+    def heun_shift(self, dt):
+        """Heun's rule for the shift: a move by dt dv_1 (start_shift's rates, at the step's
+        start), the rates dv_2 there, then a move by dt (dv_2 - dv_1) / 2; the velocity and
+        a continuity density by the same rule with their rates."""
+        n = self.n_fluid
+        _, dv1, du1, drho1 = self.shift_start
+        self.vel[:n] += dt * du1
+        self.vforce[:n] += dt * du1
+        if not self.summation:
+            self.rho[:n] += dt * drho1[:n]
+        self.move_by_shift(dt * dv1)
+        self.shift_rates(dt, self.shift_sums, self.shift_velocity, self.shift_du,
+                         self.shift_drho)
+        self.vel[:n] += 0.5 * dt * (self.shift_du - du1)
+        self.vforce[:n] += 0.5 * dt * (self.shift_du - du1)
+        if not self.summation:
+            self.rho[:n] += 0.5 * dt * (self.shift_drho[:n] - drho1[:n])
+            self.keep_continuity_mean(0.5 * dt, self.shift_drho[:n] + drho1[:n])
+        self.move_by_shift(0.5 * dt * (self.shift_velocity - dv1))
+        self.calls["shift"] += 1
+
+    def shift_rates(self, dt, sums, dv, du, drho):
+        """The shift sums at the current positions into ``sums`` (one shift pass), and the
+        shift velocity ``dv`` with its rates ``du``, ``drho`` (regularisation.shift_velocity;
+        none in an open end's buffer)."""
+        regularisation.shift_sums(self.particles(), self.pairs(), self.smoothing(), self.w_dx,
+                                  sums)
+        regularisation.shift_velocity(self.particles(), self.pairs(), self.walls(),
+                                      self.periods, sums, self.shift_diffusivity,
+                                      0.05 * self.dx / dt, dt, dv, du, drho)
+        if self.open_ends is not None:
+            self.open_ends.hold_shift(dv, du, drho)
+        self.calls["shift_pass"] += 1
+
+    def move_by_shift(self, dr):
+        moved = regularisation.apply_shift(self.pos, dr, self.n_fluid, self.periods,
+                                           self.nlist.reference)
         if moved >= 0.5 * self.skin:
             self.update_neighbours()
 
-    def keep_continuity_mean(self, dt) -> None:
+    def keep_continuity_mean(self, dt, rate) -> None:
         """The shifted continuity density's mean, one rule for every flow. Where walls or
         open ends bound the fluid, the continuity rate exchanges volume across that
         boundary and the shift moves particles against it, so the mean follows the
@@ -354,10 +413,10 @@ class System:
         moves with the disorder alone (a lattice's is a partition of unity, a disordered
         layout's is larger), so there the shift's Taylor step is kept from changing the
         mean (the Wendland vortex, 25 across: 2.9 % with the kernel sums' mean, 1.96 %
-        with this)."""
+        with this). ``dt`` x ``rate``: the step's Taylor change of the density."""
         n = self.n_fluid
         if self.n_total == n and self.open_ends is None:
-            self.rho[:n] -= dt * self.shift_drho[:n].mean()
+            self.rho[:n] -= dt * rate.mean()
         else:
             self.keep_kernel_sum_mean()
 
@@ -397,6 +456,8 @@ class System:
                 setattr(self, name, np.ascontiguousarray(getattr(self, name)[index]))
         if self.drho_previous is not None:
             self.drho_previous = self.drho_previous[index]
+        if shifting:
+            self.shift_start = tuple(np.ascontiguousarray(x[index]) for x in self.shift_start)
         self.n_fluid = len(index)
         targets = {"correction": self.correction[: self.n_fluid], "tensor": self.tensor,
                    "viscous": self.viscous, "grad_rho": self.grad_rho}

@@ -209,6 +209,10 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
     _P("shifting_coefficient", None, "-", float, "A of the shift diffusivity K = A h U "
        "(null = 4 in a walled flow, 16 without walls; sph.scheme)", 0.0, 1000.0,
        exclusive_minimum=True, nullable=True),
+    _P("shift_integrator", "euler", "-", str, "time rule of the shift: euler = one forward-"
+       "Euler shift per step (one shift pass; first order in dt), heun = Heun's rule (two "
+       "shift passes, +41 % a step; second order in dt; sph.integrator)",
+       choices=("euler", "heun")),
     _P("density_diffusion", None, "-", float, "delta of the delta-SPH density diffusion (null "
        "= 0.1 with continuity density, 0 with summation)", 0.0, 1.0, nullable=True),
     _P("density_diffusion_form", "auto", "-", str, "density difference of the density "

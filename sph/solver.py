@@ -213,6 +213,7 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         p_background=info["background_pressure_pa"],
         pressure_gradient_scale=info["pressure_gradient_scale"],
         shift_diffusivity=info["shift_diffusivity"],
+        shift_heun=p["shift_integrator"] == "heun",
         delta=info["density_diffusion_delta"],
         dx=scene.sizes["dx"], antuono=info["density_diffusion_antuono"],
         smoothing_c=smoothing_coefficient(p, info, kernel), driving=scene.driving,
@@ -384,7 +385,8 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         exact_solution=scene.exact_source if scene.exact_velocity else "",
         no_exact_reason=scene.no_exact_reason,
         # what the auto settings resolved to (the parameters keep their own names)
-        **relaxed, shifting_applied="delta-plus (Sun et al. 2017) with Taylor correction"
+        **relaxed, shifting_applied="delta-plus (Sun et al. 2017) with Taylor correction, "
+        + ("Heun's rule" if p["shift_integrator"] == "heun" else "forward Euler")
         if info["shifting_on"] else "none",
         density_diffusion_applied=info["density_diffusion_delta"],
         shift_diffusivity=info["shift_diffusivity"],
@@ -399,7 +401,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         viscous_stages=getattr(system, "stages_taken", 0),
         viscous_stages_per_half_step=(float(np.mean(system.superstep_stages))
                                       if getattr(system, "superstep_stages", None) else 0.0),
-        pair_passes=budget.passes_taken(system),
+        pair_passes=budget.passes_taken(system), shift_passes=system.calls["shift_pass"],
         threads_used=numba.get_num_threads(), warnings=" | ".join(info["warnings"]),
         # not recorded as parameters: the scene does not use them (sph.scenes.geometry)
         unused_parameters=", ".join(info["unused_parameters"]),

@@ -769,6 +769,8 @@ class SplitSystem(System):
         if not self.summation:  # D(x_n, v_{n+1/2})
             self._pressure_pass(assemble=False, hand_on=False)
             self.drho_previous = self.drho[:n].copy()
+        if self.shift_diffusivity > 0.0 and self.shift_heun:
+            self.start_shift(dt)
         moved = equations.kick_drift(self.pos, self.vel, self.vforce, self._still, n, dt,
                                      self.periods, self.nlist.reference)
         if moved >= 0.5 * self.skin:

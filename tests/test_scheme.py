@@ -96,6 +96,30 @@ def test_time_integration_is_second_order_where_particles_move(case, steps):
     assert velocity_change_ratio(case, steps) > 3.4
 
 
+def test_the_vortex_shift_by_heuns_rule_is_second_order_in_dt():
+    """shift_integrator = heun integrates the shift velocity by Heun's rule, the velocity
+    and density with it (sph.integrator.System.heun_shift): the vortex with every remedy on,
+    the shift included, is second order in dt (4.05 measured; forward Euler 1.66 below)."""
+    assert velocity_change_ratio(dict(VORTEX_RE100, particles_across=25,
+                                      shift_integrator="heun"), 50) > 3.4
+
+
+def test_heuns_shift_takes_a_second_shift_pass_and_leaves_an_unshifted_run_alone():
+    euler = sph.run(dict(VORTEX_RE100, t_end=20.0, output_interval=10.0))
+    heun = sph.run(dict(VORTEX_RE100, t_end=20.0, output_interval=10.0,
+                        shift_integrator="heun"))
+    assert heun.attrs["shifting_applied"].endswith("Heun's rule")
+    assert euler.attrs["shifting_applied"].endswith("forward Euler")
+    assert not np.array_equal(euler.velocity_x.values[-1], heun.velocity_x.values[-1])
+    assert euler.attrs["shift_passes"] == euler.attrs["steps"] > 0
+    assert heun.attrs["shift_passes"] == 2 * heun.attrs["steps"]
+    lattice = [sph.run(dict(CHANNEL_RE100, t_end=0.004, output_interval=0.002,
+                            shift_integrator=rule)) for rule in ("euler", "heun")]
+    assert lattice[0].attrs["shifting_applied"] == "none"
+    for name in SERIES:
+        np.testing.assert_array_equal(lattice[0][name].values, lattice[1][name].values)
+
+
 def test_the_vortex_shift_is_first_order_in_dt_but_far_below_the_spatial_error():
     """The default vortex's shift (one forward-Euler step of K dt per step, strong enough to
     remove the finest disorder in one step: sph.integrator.System.shift_particles) makes its

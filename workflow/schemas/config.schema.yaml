@@ -544,6 +544,21 @@ properties:
                   maximum: 1000.0
                 description: 'values to sweep: A of the shift diffusivity K = A h U (null = 4 in a walled
                   flow, 16 without walls; sph.scheme) [-]'
+              shift_integrator:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: 'time rule of the shift: euler = one forward-Euler shift per step (one
+                    shift pass; first order in dt), heun = Heun''s rule (two shift passes, +41 % a step;
+                    second order in dt; sph.integrator) [-]'
+                  type: string
+                  enum:
+                  - euler
+                  - heun
+                description: 'values to sweep: time rule of the shift: euler = one forward-Euler shift
+                  per step (one shift pass; first order in dt), heun = Heun''s rule (two shift passes,
+                  +41 % a step; second order in dt; sph.integrator) [-]'
               density_diffusion:
                 type: array
                 minItems: 1
@@ -1000,6 +1015,14 @@ properties:
                 - 'null'
                 exclusiveMinimum: 0.0
                 maximum: 1000.0
+              shift_integrator:
+                description: 'time rule of the shift: euler = one forward-Euler shift per step (one shift
+                  pass; first order in dt), heun = Heun''s rule (two shift passes, +41 % a step; second
+                  order in dt; sph.integrator) [-]'
+                type: string
+                enum:
+                - euler
+                - heun
               density_diffusion:
                 description: delta of the delta-SPH density diffusion (null = 0.1 with continuity density,
                   0 with summation) [-]
