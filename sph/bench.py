@@ -28,7 +28,7 @@ REFERENCES = {
 
 
 def benchmark(threads: int = 1, repeats: int = 5, steps: int = 200,
-              scene: str = "poiseuille") -> dict:
+              scene: str = "poiseuille", shift_integrator: str = "euler") -> dict:
     import numba
 
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
@@ -36,7 +36,8 @@ def benchmark(threads: int = 1, repeats: int = 5, steps: int = 200,
 
     label, reference = REFERENCES[scene]
     # the force pass's rate: the explicit step is one pass (rkl2 adds its stages)
-    info = plan(dict(reference, threads=threads, viscous_integrator="explicit"))
+    info = plan(dict(reference, threads=threads, viscous_integrator="explicit",
+                     shift_integrator=shift_integrator))
     system, _ = build_system(info)
     start(system)
     pairs = system.interactions()
@@ -51,6 +52,7 @@ def benchmark(threads: int = 1, repeats: int = 5, steps: int = 200,
         per_step.append((time.perf_counter() - began) / steps)
     seconds = statistics.median(per_step)
     return {"case": f"{scene}: {label}", "threads": threads,
+            "shift_integrator": shift_integrator if info["shifting_on"] else "none (no shift)",
             "fluid_particles": system.n_fluid, "wall_particles": system.n_total - system.n_fluid,
             "pair_interactions_per_step": pairs, "seconds_per_step": seconds,
             "pair_interactions_per_second": pairs / seconds,

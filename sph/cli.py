@@ -210,7 +210,8 @@ def command_bench(args) -> int:
                   f"{1 / row['error_ratio']:.3g}x smaller error")
         return 0
     for name, value in benchmark(threads=args.threads, repeats=args.repeats, steps=args.steps,
-                                 scene=args.scene).items():
+                                 scene=args.scene,
+                                 shift_integrator=args.shift_integrator).items():
         print(f"{name}: {value:.6g}" if isinstance(value, float) else f"{name}: {value}")
     return 0
 
@@ -255,6 +256,9 @@ def main(argv=None) -> int:
     bench_parser.add_argument("--time-to-error", action="store_true", help="whole runs of "
                               "the channel (80 across) and pipe (40 across) with the explicit "
                               "viscous step and the default")
+    bench_parser.add_argument("--shift-integrator", default="euler", choices=("euler", "heun"),
+                              help="shift_integrator of the reference case (default euler; "
+                              "only the Taylor-Green reference shifts)")
     bench_parser.add_argument("--integrator", default="auto", choices=("auto", "explicit", "rkl2"),
                               help="viscous_integrator of the --peer runs (default auto)")
     bench_parser.set_defaults(handler=command_bench)

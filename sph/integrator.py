@@ -331,7 +331,7 @@ class System:
         * forward Euler (the default): one shift by dt dv, dv at the drifted positions, one
           shift pass a step. First order in dt: at the default diffusivity of a flow
           without walls (K dt / h^2 = 1.09) it removes the finest disorder in one step;
-        * Heun (heun_shift): second order, a second shift pass a step (+41 % a step on the
+        * Heun (heun_shift): second order, a second shift pass a step (+38 % a step on the
           Taylor-Green bench); the same real stability interval, and stable at that K.
 
         Measured, Taylor-Green Re 100, t v0/L = 2, L2 / L1 / decay error, forward Euler ->

@@ -211,7 +211,7 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        exclusive_minimum=True, nullable=True),
     _P("shift_integrator", "euler", "-", str, "time rule of the shift: euler = one forward-"
        "Euler shift per step (one shift pass; first order in dt), heun = Heun's rule (two "
-       "shift passes, +41 % a step; second order in dt; sph.integrator)",
+       "shift passes, +38 % a step; second order in dt; sph.integrator)",
        choices=("euler", "heun")),
     _P("density_diffusion", None, "-", float, "delta of the delta-SPH density diffusion (null "
        "= 0.1 with continuity density, 0 with summation)", 0.0, 1.0, nullable=True),

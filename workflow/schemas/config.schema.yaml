@@ -550,7 +550,7 @@ properties:
                 uniqueItems: true
                 items:
                   description: 'time rule of the shift: euler = one forward-Euler shift per step (one
-                    shift pass; first order in dt), heun = Heun''s rule (two shift passes, +41 % a step;
+                    shift pass; first order in dt), heun = Heun''s rule (two shift passes, +38 % a step;
                     second order in dt; sph.integrator) [-]'
                   type: string
                   enum:
@@ -558,7 +558,7 @@ properties:
                   - heun
                 description: 'values to sweep: time rule of the shift: euler = one forward-Euler shift
                   per step (one shift pass; first order in dt), heun = Heun''s rule (two shift passes,
-                  +41 % a step; second order in dt; sph.integrator) [-]'
+                  +38 % a step; second order in dt; sph.integrator) [-]'
               density_diffusion:
                 type: array
                 minItems: 1
@@ -1017,7 +1017,7 @@ properties:
                 maximum: 1000.0
               shift_integrator:
                 description: 'time rule of the shift: euler = one forward-Euler shift per step (one shift
-                  pass; first order in dt), heun = Heun''s rule (two shift passes, +41 % a step; second
+                  pass; first order in dt), heun = Heun''s rule (two shift passes, +38 % a step; second
                   order in dt; sph.integrator) [-]'
                 type: string
                 enum:
