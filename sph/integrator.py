@@ -343,9 +343,9 @@ class System:
         quintic 25 across 0.398 -> 0.546 %, Wendland 25 across 1.96 -> 1.98 %. The profile
         change per halving of dt_factor (25 across, 50 steps) shrinks 1.66x with forward
         Euler, 4.05x with Heun (tests/test_scheme.py). The walled channel at Re 100 from a
-        random layout stays first order with either (2.01x): something else there is, one
-        part of it the kernel-sum mean's offset, taken after the first step (from the
-        initial state instead: 2.64x)."""
+        random layout, 16 across: Heun 4.32x over 300 steps (forward Euler 2.21x), but
+        2.64x over 1500 steps, from a source found neither in the shift's limits nor in the
+        density (it shows with summation density too)."""
         if self.shift_heun:
             self.heun_shift(dt)
             return
@@ -422,17 +422,39 @@ class System:
 
     def keep_kernel_sum_mean(self) -> None:
         """Shift every free particle's continuity density by one amount so that their mean
-        stays the mean of their kernel sums (shift_sums' last column) plus its offset at the
-        first shift. Shifted particles do not move with the velocity whose continuity rate
-        the density integrates, so without this the mean drifts from the particles' own
-        kernel sum (sph.regularisation). Free: every fluid particle but the open ends'
-        buffers, whose state the ends set."""
-        n = self.n_fluid
-        free = slice(0, n) if self.open_ends is None else self.open_ends.free()
-        gap = self.rho[free].mean() - self.shift_sums[free, -1].mean()
+        stays the mean of their kernel sums (shift_sums' last column) plus the offset of the
+        state the run starts from (start_kernel_sum_offset; else of the first shift).
+        Shifted particles do not move with the velocity whose continuity rate the density
+        integrates, so without this the mean drifts from the particles' own kernel sum
+        (sph.regularisation). Free: every fluid particle but the open ends' buffers, whose
+        state the ends set."""
+        gap = self.kernel_sum_gap()
         if self.kernel_sum_offset is None:
             self.kernel_sum_offset = gap
-        self.rho[free] -= gap - self.kernel_sum_offset
+        self.rho[self.free_fluid()] -= gap - self.kernel_sum_offset
+
+    def start_kernel_sum_offset(self) -> None:
+        """keep_kernel_sum_mean's offset from the current state (sph.solver.start: the state
+        at t = 0), where that rule holds; taken at the first shift instead, it would depend
+        on the step (the walled channel at Re 100 from a random layout, Heun's shift, 300
+        steps: the change per halving of dt_factor shrinks 2.2x, from t = 0 4.3x)."""
+        if self.shift_diffusivity <= 0.0 or self.summation or (
+                self.n_total == self.n_fluid and self.open_ends is None):
+            return
+        regularisation.shift_sums(self.particles(), self.pairs(), self.smoothing(), self.w_dx,
+                                  self.shift_sums)
+        self.calls["shift_pass"] += 1
+        self.kernel_sum_offset = self.kernel_sum_gap()
+
+    def free_fluid(self):
+        """The fluid particles whose state the run integrates: all but open ends' buffers."""
+        return slice(0, self.n_fluid) if self.open_ends is None else self.open_ends.free()
+
+    def kernel_sum_gap(self) -> float:
+        """Mean continuity density less mean kernel sum (shift_sums' last column) of the
+        free fluid."""
+        free = self.free_fluid()
+        return float(self.rho[free].mean() - self.shift_sums[free, -1].mean())
 
     def renumber_fluid(self, index: np.ndarray) -> None:
         """The fluid particles become those at ``index`` of the current ones (each kept,

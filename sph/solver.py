@@ -296,6 +296,7 @@ def start(system: System, scene_density: bool = False, consistent_mass: bool = F
             system.rho[:] = initial
         system.restart_lagged()  # the corrections of this density, not the kernel sum's
         system.compute_forces()
+        system.start_kernel_sum_offset()
 
 
 def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # noqa: F821

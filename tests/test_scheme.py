@@ -104,6 +104,16 @@ def test_the_vortex_shift_by_heuns_rule_is_second_order_in_dt():
                                       shift_integrator="heun"), 50) > 3.4
 
 
+def test_a_walled_shifted_flow_with_heuns_shift_starts_second_order_in_dt():
+    """The walled channel at Re 100 from a random layout (continuity density, whose mean
+    follows the kernel sums with the offset of t = 0: System.start_kernel_sum_offset):
+    4.32 measured over 300 steps (2.2 with the offset of the first shift, which depends on
+    the step; forward Euler 2.21)."""
+    case = dict(particles_across=16, length_ratio=0, v0=0.1, layout="random",
+                shift_integrator="heun")
+    assert velocity_change_ratio(case, 300) > 3.4
+
+
 def test_heuns_shift_takes_a_second_shift_pass_and_leaves_an_unshifted_run_alone():
     euler = sph.run(dict(VORTEX_RE100, t_end=20.0, output_interval=10.0))
     heun = sph.run(dict(VORTEX_RE100, t_end=20.0, output_interval=10.0,
