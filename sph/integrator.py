@@ -175,7 +175,7 @@ class System:
         # Heun's shift: the sums and rates at the step's start (start_shift)
         self.shift_start = (np.zeros_like(self.shift_sums), np.zeros_like(self.shift_velocity),
                             np.zeros_like(self.shift_du), np.zeros_like(self.shift_drho))
-        # mean continuity density less mean kernel sum at the first shift (keep_kernel_sum_mean)
+        # mean continuity density less mean kernel sum at t = 0 (keep_kernel_sum_mean)
         self.kernel_sum_offset = None
         # a driven wall's surface velocity is wall_velocity at factor 1 times the driving's
         # factor; its acceleration enters the quadratic wall model (None: walls do not accelerate)

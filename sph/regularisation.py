@@ -11,8 +11,8 @@ Gather loops like sph.equations (every loop writes only its own particle's entry
   more than half of its distance to the surface of any wall neighbour towards it. Where
   walls or open ends bound the fluid, a continuity density's mean over the free fluid is
   then kept at the mean of the kernel sums sum_b m_b W_ab of the same positions (walls
-  included), plus its offset at the first shift (System.keep_continuity_mean, one amount
-  for every particle): the continuity rate of the fluid velocity sums to the kernel sum's
+  included), plus its offset at t = 0 (System.keep_continuity_mean, one amount for
+  every particle): the continuity rate of the fluid velocity sums to the kernel sum's
   rate only for particles that move with it, so without this the mean drifts (channel
   Re 100 from a random layout, 12 across: +8.3 % in 0.22 s; 40 across: stopped at a
   density deviation of 0.1 at t = 0.40 s), and in an open duct the particles gather
