@@ -173,8 +173,10 @@ class System:
         self.shift_du = np.zeros_like(self.shift_velocity)
         self.shift_drho = np.zeros(len(self.shift_velocity))
         # Heun's shift: the sums and rates at the step's start (start_shift)
-        self.shift_start = (np.zeros_like(self.shift_sums), np.zeros_like(self.shift_velocity),
-                            np.zeros_like(self.shift_du), np.zeros_like(self.shift_drho))
+        heun = shifting and self.shift_heun
+        self.shift_start = tuple(np.zeros((fluid if heun else 1,) + a.shape[1:])
+                                 for a in (self.shift_sums, self.shift_velocity,
+                                           self.shift_du, self.shift_drho))
         # mean continuity density less mean kernel sum at t = 0 (keep_kernel_sum_mean)
         self.kernel_sum_offset = None
         # a driven wall's surface velocity is wall_velocity at factor 1 times the driving's
@@ -352,12 +354,9 @@ class System:
         n = self.n_fluid
         self.shift_rates(dt, self.shift_sums, self.shift_velocity, self.shift_du,
                          self.shift_drho)
-        self.vel[:n] += dt * self.shift_du
-        self.vforce[:n] += dt * self.shift_du
+        self.shift_by(dt * self.shift_velocity, dt * self.shift_du, dt * self.shift_drho[:n])
         if not self.summation:
-            self.rho[:n] += dt * self.shift_drho[:n]
             self.keep_continuity_mean(dt, self.shift_drho[:n])
-        self.move_by_shift(dt * self.shift_velocity)
         self.calls["shift"] += 1
 
     def start_shift(self, dt):
@@ -370,20 +369,24 @@ class System:
         a continuity density by the same rule with their rates."""
         n = self.n_fluid
         _, dv1, du1, drho1 = self.shift_start
-        self.vel[:n] += dt * du1
-        self.vforce[:n] += dt * du1
-        if not self.summation:
-            self.rho[:n] += dt * drho1[:n]
-        self.move_by_shift(dt * dv1)
+        self.shift_by(dt * dv1, dt * du1, dt * drho1[:n])
         self.shift_rates(dt, self.shift_sums, self.shift_velocity, self.shift_du,
                          self.shift_drho)
-        self.vel[:n] += 0.5 * dt * (self.shift_du - du1)
-        self.vforce[:n] += 0.5 * dt * (self.shift_du - du1)
+        self.shift_by(0.5 * dt * (self.shift_velocity - dv1), 0.5 * dt * (self.shift_du - du1),
+                      0.5 * dt * (self.shift_drho[:n] - drho1[:n]))
         if not self.summation:
-            self.rho[:n] += 0.5 * dt * (self.shift_drho[:n] - drho1[:n])
             self.keep_continuity_mean(0.5 * dt, self.shift_drho[:n] + drho1[:n])
-        self.move_by_shift(0.5 * dt * (self.shift_velocity - dv1))
         self.calls["shift"] += 1
+
+    def shift_by(self, dr, du, drho):
+        """Move the fluid particles by ``dr`` relative to the fluid, their velocity (and
+        the one the forces see) by ``du`` and a continuity density by ``drho``."""
+        n = self.n_fluid
+        self.vel[:n] += du
+        self.vforce[:n] += du
+        if not self.summation:
+            self.rho[:n] += drho
+        self.move_by_shift(dr)
 
     def shift_rates(self, dt, sums, dv, du, drho):
         """The shift sums at the current positions into ``sums`` (one shift pass), and the
@@ -414,11 +417,14 @@ class System:
         layout's is larger), so there the shift's Taylor step is kept from changing the
         mean (the Wendland vortex, 25 across: 2.9 % with the kernel sums' mean, 1.96 %
         with this). ``dt`` x ``rate``: the step's Taylor change of the density."""
-        n = self.n_fluid
-        if self.n_total == n and self.open_ends is None:
-            self.rho[:n] -= dt * rate.mean()
-        else:
+        if self.mean_follows_kernel_sums():
             self.keep_kernel_sum_mean()
+        else:
+            self.rho[:self.n_fluid] -= dt * rate.mean()
+
+    def mean_follows_kernel_sums(self) -> bool:
+        """Whether walls or open ends bound the fluid (keep_continuity_mean's rule)."""
+        return self.n_total > self.n_fluid or self.open_ends is not None
 
     def keep_kernel_sum_mean(self) -> None:
         """Shift every free particle's continuity density by one amount so that their mean
@@ -438,8 +444,7 @@ class System:
         at t = 0), where that rule holds; taken at the first shift instead, it would depend
         on the step (the walled channel at Re 100 from a random layout, Heun's shift, 300
         steps: the change per halving of dt_factor shrinks 2.2x, from t = 0 4.3x)."""
-        if self.shift_diffusivity <= 0.0 or self.summation or (
-                self.n_total == self.n_fluid and self.open_ends is None):
+        if self.shift_diffusivity <= 0.0 or self.summation or not self.mean_follows_kernel_sums():
             return
         regularisation.shift_sums(self.particles(), self.pairs(), self.smoothing(), self.w_dx,
                                   self.shift_sums)
@@ -478,7 +483,7 @@ class System:
                 setattr(self, name, np.ascontiguousarray(getattr(self, name)[index]))
         if self.drho_previous is not None:
             self.drho_previous = self.drho_previous[index]
-        if shifting:
+        if shifting and self.shift_heun:
             self.shift_start = tuple(np.ascontiguousarray(x[index]) for x in self.shift_start)
         self.n_fluid = len(index)
         targets = {"correction": self.correction[: self.n_fluid], "tensor": self.tensor,
