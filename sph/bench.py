@@ -36,8 +36,9 @@ def benchmark(threads: int = 1, repeats: int = 5, steps: int = 200,
 
     label, reference = REFERENCES[scene]
     # the force pass's rate: the explicit step is one pass (rkl2 adds its stages)
-    info = plan(dict(reference, threads=threads, viscous_integrator="explicit",
-                     shift_integrator=shift_integrator))
+    shift = (dict(shifting="none") if shift_integrator == "none"
+             else dict(shift_integrator=shift_integrator))
+    info = plan(dict(reference, threads=threads, viscous_integrator="explicit", **shift))
     system, _ = build_system(info)
     start(system)
     pairs = system.interactions()

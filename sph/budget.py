@@ -167,32 +167,60 @@ def neighbours_per_particle(info: dict[str, Any]) -> float:
 PAIRS_PER_SECOND = 1e8
 
 
+#: one shift pass (sph.regularisation.shift_sums and the shift velocity, with the step's
+#: upkeep of the shifted positions) in force passes of the unshifted explicit step:
+#: measured 0.86-0.99 for forward Euler's pass and 0.73-0.84 for Heun's second (the
+#: Taylor-Green reference and the jittered channel and pipe references of sph.bench, one
+#: thread; README "Cost and speed")
+SHIFT_PASS_COST = 0.9
+
+
 def passes_per_step(info: dict[str, Any]) -> float:
     """Force passes per step, in units of the explicit step's (summation density, walls
     and the acceleration pass): 1 for the explicit step; for rkl2 (sph.viscous) its force
     pass, a second one for a continuity density, and two half super-steps of
     ``stages_estimate`` stages at STAGE_PASS_COST each (a sparse product over the pairs
-    inside the support, not a force pass)."""
+    inside the support, not a force pass); plus, where the particles are shifted, one shift
+    pass per step at SHIFT_PASS_COST (forward Euler) or two (Heun's rule)."""
+    shift = 0.0
+    if info.get("shifting_on") and info.get("shift_diffusivity", 0.0) > 0.0:
+        heun = info["params"].get("shift_integrator") == "heun"
+        shift = (2.0 if heun else 1.0) * SHIFT_PASS_COST
     if info.get("viscous_integrator_applied", "explicit") != "rkl2":
-        return 1.0
+        return 1.0 + shift
     from .viscous import STAGE_PASS_COST
 
     extra = 1.0 if info.get("density_method") == "continuity" else 0.0
-    return 1.0 + extra + 2.0 * info["stages_estimate"] * STAGE_PASS_COST
+    return 1.0 + extra + 2.0 * info["stages_estimate"] * STAGE_PASS_COST + shift
+
+
+#: one relaxation iteration before t = 0 (sph.regularisation.shift_displacement) in force
+#: passes: measured 0.49-0.64 (the references of sph.bench with a jitter, one thread)
+RELAXATION_PASS_COST = 0.6
+
+
+def relaxation_passes(info: dict[str, Any]) -> float:
+    """The most force passes the relaxation before t = 0 may take (it stops once settled)."""
+    if not info.get("relaxation_on"):
+        return 0.0
+    return float(info["params"]["relaxation_iterations"]) * RELAXATION_PASS_COST
 
 
 def pair_passes(info: dict[str, Any]) -> float:
-    """Estimated force passes of the run (steps x passes_per_step)."""
-    return float(info["steps"]) * float(info.get("pair_passes_per_step", 1.0))
+    """Estimated force passes of the run (steps x passes_per_step, and the relaxation's)."""
+    return (float(info["steps"]) * float(info.get("pair_passes_per_step", 1.0))
+            + relaxation_passes(info))
 
 
-def passes_taken(system) -> float:
-    """The force passes a finished run took, counted as passes_per_step counts them."""
+def passes_taken(system, relaxation_iterations: int = 0) -> float:
+    """The force passes a finished run took, counted as pair_passes counts them."""
     from .viscous import STAGE_PASS_COST
 
     calls = system.calls
     return float(calls["accelerations"] + calls["pressure_pass"]
-                 + STAGE_PASS_COST * calls["viscous_stages"])
+                 + STAGE_PASS_COST * calls["viscous_stages"]
+                 + SHIFT_PASS_COST * calls["shift_pass"]
+                 + RELAXATION_PASS_COST * relaxation_iterations)
 
 
 def cpu_hours(info: dict[str, Any]) -> float:
@@ -215,11 +243,17 @@ def check_work(info: dict[str, Any]) -> dict[str, Any]:
                          f"CPU hours: this one needs ~{hours:.3g} ({info['fluid_particles']:.3g} "
                          f"fluid particles x {info['estimated_pair_interactions'] / max(info['fluid_particles'], 1):.0f} "
                          f"neighbours x {info['steps']:.3g} steps x "
-                         f"{info.get('pair_passes_per_step', 1.0):.3g} passes at "
+                         f"{info.get('pair_passes_per_step', 1.0):.3g} passes"
+                         f"{_relaxation_words(info)} at "
                          f"{PAIRS_PER_SECOND:.0e} pair "
                          f"interactions per second). The work is driven by {SIZE_PARAMETERS} "
                          f"and {STEP_PARAMETERS}; divide the particle count or the steps by "
                          f"{hours / p['max_cpu_hours']:.3g}, or raise max_cpu_hours")
+
+
+def _relaxation_words(info: dict[str, Any]) -> str:
+    passes = relaxation_passes(info)
+    return f", + up to {passes:.3g} of the relaxation before t = 0," if passes else ""
 
 
 def available_bytes() -> float:

@@ -256,8 +256,10 @@ def main(argv=None) -> int:
     bench_parser.add_argument("--time-to-error", action="store_true", help="whole runs of "
                               "the channel (80 across) and pipe (40 across) with the explicit "
                               "viscous step and the default")
-    bench_parser.add_argument("--shift-integrator", default="euler", choices=("euler", "heun"),
+    bench_parser.add_argument("--shift-integrator", default="euler",
+                              choices=("euler", "heun", "none"),
                               help="shift_integrator of the reference case (default euler; "
+                              "none: shifting off, so the difference is the shift's cost; "
                               "only the Taylor-Green reference shifts)")
     bench_parser.add_argument("--integrator", default="auto", choices=("auto", "explicit", "rkl2"),
                               help="viscous_integrator of the --peer runs (default auto)")

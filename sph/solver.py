@@ -402,7 +402,8 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         viscous_stages=getattr(system, "stages_taken", 0),
         viscous_stages_per_half_step=(float(np.mean(system.superstep_stages))
                                       if getattr(system, "superstep_stages", None) else 0.0),
-        pair_passes=budget.passes_taken(system), shift_passes=system.calls["shift_pass"],
+        pair_passes=budget.passes_taken(system, relaxed["relaxation_iterations"]),
+        shift_passes=system.calls["shift_pass"],
         threads_used=numba.get_num_threads(), warnings=" | ".join(info["warnings"]),
         # not recorded as parameters: the scene does not use them (sph.scenes.geometry)
         unused_parameters=", ".join(info["unused_parameters"]),

@@ -127,3 +127,43 @@ def test_pipeline_plans_with_a_configured_per_job_limit():
     small = {"studies": {"tiny": {"grid": {"kernel": ["quintic"]}}}, "max_memory_mb": 1}
     with pytest.raises(study.ConfigError, match="max_memory_mb = 1"):
         study.check_config(small)
+
+
+@pytest.mark.parametrize("rule, passes", [("euler", 1), ("heun", 2)])
+def test_work_estimate_counts_the_shift_passes_a_run_takes(rule, passes):
+    """A shifted step costs about two unshifted ones (sph.budget.SHIFT_PASS_COST): the plan
+    counts the shift passes, and the run's recorded passes count the same ones."""
+    case = dict(scene="taylor_green", particles_across=12, v0=1e-3, diameter=0.1, t_end=2.0,
+                output_interval=1.0, shift_integrator=rule)
+    info = sph.plan(case)
+    assert info["shifting_on"]
+    assert info["pair_passes_per_step"] == pytest.approx(1 + passes * budget.SHIFT_PASS_COST)
+    unshifted = sph.plan(dict(case, shifting="none"))
+    assert unshifted["pair_passes_per_step"] == 1.0
+    assert budget.cpu_hours(info) > 1.5 * budget.cpu_hours(unshifted)
+    short, long = sph.run(case), sph.run(dict(case, t_end=10.0))
+    assert long.attrs["steps"] == sph.plan(dict(case, t_end=10.0))["steps"]
+    assert long.attrs["shift_passes"] == passes * long.attrs["steps"]
+    # per step, beside the start's few passes that the plan leaves out
+    added = long.attrs["pair_passes"] - short.attrs["pair_passes"]
+    assert added / (long.attrs["steps"] - short.attrs["steps"]) == pytest.approx(
+        info["pair_passes_per_step"])
+
+
+def test_work_estimate_bounds_the_relaxation_and_the_file_counts_its_iterations():
+    """A disordered start relaxes for at most relaxation_iterations passes before t = 0:
+    the plan counts that bound, the file the iterations used."""
+    case = dict(particles_across=10, length_ratio=0, t_end=0.002, output_interval=0.002,
+                jitter=0.2, relaxation_iterations=40)
+    info = sph.plan(case)
+    assert info["relaxation_on"]
+    steps_only = info["steps"] * info["pair_passes_per_step"]
+    assert budget.pair_passes(info) == pytest.approx(steps_only + 40 * budget.RELAXATION_PASS_COST)
+    unrelaxed = sph.plan(dict(case, relaxation="none"))
+    assert budget.pair_passes(unrelaxed) == pytest.approx(steps_only)
+    ran, plain = sph.run(case), sph.run(dict(case, relaxation="none"))
+    used = ran.attrs["relaxation_iterations"]
+    assert 0 < used <= 40 and plain.attrs["relaxation_iterations"] == 0
+    assert ran.attrs["steps"] == plain.attrs["steps"]
+    assert ran.attrs["pair_passes"] - plain.attrs["pair_passes"] == pytest.approx(
+        used * budget.RELAXATION_PASS_COST)

@@ -229,3 +229,14 @@ def test_bench_offers_only_scenes_with_a_reference_case():
     assert "internal failure" not in result.stderr
     for scene in bench.REFERENCES:
         assert scene in result.stderr  # the allowed ones are listed
+
+
+def test_bench_times_the_vortex_with_its_shift_off_so_the_shift_cost_is_a_difference():
+    """``--shift-integrator none`` benches the same reference with shifting off (the
+    README's shift-cost row is the difference of the two benches)."""
+    from sph import bench
+
+    off = bench.benchmark(scene="taylor_green", shift_integrator="none", steps=2, repeats=1)
+    on = bench.benchmark(scene="taylor_green", shift_integrator="euler", steps=2, repeats=1)
+    assert off["shift_integrator"] == "none (no shift)" and on["shift_integrator"] == "euler"
+    assert off["fluid_particles"] == on["fluid_particles"]
