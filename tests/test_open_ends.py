@@ -311,3 +311,20 @@ def test_walls_beside_a_velocity_inlet_move_with_the_inflow():
         np.testing.assert_allclose(scene.wall_velocity[upstream, 0], speed, rtol=1e-12)
         assert not scene.wall_velocity[~upstream].any()
         assert not scene.wall_velocity[:, 1:].any()
+
+
+def test_batch_error_is_the_scatter_of_consecutive_batch_readings():
+    """The open page's spreads (sph.study.open_flow.batch_error): zero for a steady series,
+    the standard error of the batch means for a known one, read through a nonlinear
+    reading per batch, and unknown with fewer outputs than batches."""
+    from sph.study import open_flow as open_study
+
+    k = open_study.BATCHES
+    assert open_study.batch_error(np.full(3 * k, 2.5)) == 0.0
+    means = np.arange(k, dtype=float)  # batch j holds three outputs averaging j
+    series = np.repeat(means, 3) + np.tile([-0.1, 0.0, 0.1], k)
+    assert open_study.batch_error(series) == pytest.approx(np.std(means, ddof=1) / math.sqrt(k))
+    lines = np.repeat(means, 3)[:, None] * np.ones((1, 4))  # each output a line of 4 bins
+    assert open_study.batch_error(lines, lambda line: line[0] ** 2) == pytest.approx(
+        np.std(means**2, ddof=1) / math.sqrt(k))
+    assert math.isnan(open_study.batch_error(np.ones(k - 1)))

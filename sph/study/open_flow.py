@@ -5,7 +5,10 @@ the open ends over many flow-through times and their cost against the periodic s
 Every number comes from the case files (sph.scenes.open_flow, sph.open_ends): the steady
 flow rate is the mean of the mid-length flow rate over the last quarter of the outputs, the
 development length the 99 % point of the development ratio (the centre line against the
-developed speed of the local flux) averaged over the same outputs. Beside Durst et al.'s
+developed speed of the local flux) averaged over the same outputs; beside each, its
+batch error (batch_error: the scatter of five consecutive batches of those outputs, an
+estimate of how far another run of the same case, perturbed at round-off, may read).
+Beside Durst et al.'s
 correlation, the development length of the flat-inlet Navier-Stokes solution at the same
 Re (sph.study.entrance_reference): the correlation is a fit of such solutions, a few
 percent from them where it blends its limits.
@@ -29,6 +32,27 @@ from .tables import load_case
 OPEN_SCENES = ("open_channel", "open_pipe")
 TARGETS = {"flow_rate": 0.01, "pressure_along_x": 0.01, "start_up": 0.01, "entrance_length": 0.05,
            "buffer_pressure": 0.01}
+
+
+#: consecutive batches of the steady outputs whose scatter estimates the standard error of
+#: a steady mean (batch means). A run's acoustic and particle noise makes its readings
+#: scatter from run to run: the 3D plug pipe at Re 10, 8 across, read L_e / D = 0.771,
+#: 0.824, 0.845 and 0.856 with kernel-sum offsets of 0, +-8.3e-4 and the first shift's
+#: (density changes of 1e-6), a standard deviation of 4.1 % of Durst's length; its batch
+#: error is 5.2 %
+BATCHES = 5
+
+
+def batch_error(values: np.ndarray, reduce=lambda mean: mean) -> float:
+    """Standard error of ``reduce`` of the mean of the steady outputs ``values`` (their
+    first axis), from BATCHES consecutive batches: the standard deviation of the batches'
+    readings over sqrt(BATCHES); NaN with fewer than BATCHES outputs."""
+    values = np.asarray(values, dtype=float)
+    if len(values) < BATCHES:
+        return np.nan
+    readings = [reduce(np.nanmean(batch, axis=0))
+                for batch in np.array_split(values, BATCHES)]
+    return float(np.std(readings, ddof=1) / np.sqrt(BATCHES))
 
 
 def _mean_factor(scene: str) -> float:
@@ -83,6 +107,7 @@ def case_row(ds, case: str) -> dict:
     flow = float(np.mean(_last(ds.flow_rate.values)))
     row["flow_rate"] = flow
     row["flow_rate_error"] = flow / expected - 1
+    row["flow_rate_spread"] = batch_error(_last(ds.flow_rate.values)) / expected
     row["mass_balance_error"] = float(np.abs(ds.mass_balance_error.values).max())
     row["particles_created"] = int(ds.particles_created.values[-1])
     row["particles_removed"] = int(ds.particles_removed.values[-1])
@@ -114,6 +139,9 @@ def case_row(ds, case: str) -> dict:
         row.update(entrance_length_over_d=measured,
                    durst_over_d=durst / diameter,
                    entrance_length_error=float(a["entrance_length"]) / durst - 1,
+                   entrance_length_spread=batch_error(
+                       _last(ds.development_along_x.values),
+                       lambda batch: entrance_length(ds.x.values, batch, 1.0)) / durst,
                    flat_inlet_over_d=reference,
                    flat_inlet_error=measured / reference - 1,
                    durst_against_flat_inlet=durst / diameter / reference - 1,
@@ -174,7 +202,8 @@ def case_table(case_files: Mapping[str, str | Path]) -> pd.DataFrame:
 
 def hagen_poiseuille(table: pd.DataFrame) -> pd.DataFrame:
     columns = ["scene", "particles_across", "pressure_drop", "flow_rate", "flow_rate_hp",
-               "flow_rate_error", "pressure_line_error", "steady_error_l2", "start_up_error",
+               "flow_rate_error", "flow_rate_spread", "pressure_line_error", "steady_error_l2",
+               "start_up_error",
                "pressure_at_inlet_error", "pressure_at_outlet_error"]
     rows = table[(table.get("inlet") == "pressure") & (table.status == "completed")]
     return rows[[c for c in columns if c in rows]].sort_values(["scene", "pressure_drop", "particles_across"])
@@ -182,11 +211,12 @@ def hagen_poiseuille(table: pd.DataFrame) -> pd.DataFrame:
 
 def entrance_lengths(table: pd.DataFrame) -> pd.DataFrame:
     columns = ["scene", "reynolds", "particles_across", "entrance_length_over_d", "durst_over_d",
-               "entrance_length_error", "flat_inlet_over_d", "flat_inlet_error",
+               "entrance_length_error", "entrance_length_spread", "flat_inlet_over_d",
+               "flat_inlet_error",
                "durst_against_flat_inlet", "development_line_error", "development_line_rms",
                "downstream_deficit", "own_developed_over_d", "own_developed_error",
                "own_developed_flat_inlet_error", "centreline_against_inflow",
-               "downstream_crowding", "flow_rate_error"]
+               "downstream_crowding", "flow_rate_error", "flow_rate_spread"]
     rows = table[(table.get("inlet") == "plug") & (table.status == "completed")]
     return rows[[c for c in columns if c in rows]].sort_values(["scene", "reynolds", "particles_across"])
 
@@ -216,7 +246,8 @@ def sentence(table: pd.DataFrame) -> str:
     entrance = entrance_lengths(table)
     if len(entrance):
         finest = entrance.loc[entrance.groupby(["scene", "reynolds"]).particles_across.idxmax()]
-        text = ", ".join(f"{r.scene} Re {r.reynolds:.3g}: {100 * r.entrance_length_error:+.2g} % "
+        text = ", ".join(f"{r.scene} Re {r.reynolds:.3g}: {100 * r.entrance_length_error:+.2g} %"
+                         f"{_spread_text(getattr(r, 'entrance_length_spread', np.nan))} "
                          f"({100 * r.flat_inlet_error:+.2g} % against the flat-inlet Navier-Stokes "
                          f"solution; the correlation is {100 * r.durst_against_flat_inlet:+.2g} % from it"
                          + _downstream_text(r) + ")"
@@ -224,6 +255,11 @@ def sentence(table: pd.DataFrame) -> str:
         parts.append(f"the development length against Durst et al. 2005 at the finest "
                      f"resolution (target 5 %): {text}")
     return "; ".join(parts) + "." if parts else "No open-duct case completed."
+
+
+def _spread_text(spread: float) -> str:
+    """" +- s % (batch error)" of a reading, or nothing where it is unknown."""
+    return f" ± {100 * spread:.2g} % (batch error)" if np.isfinite(spread) else ""
 
 
 def _downstream_text(row) -> str:
