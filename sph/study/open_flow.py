@@ -8,10 +8,9 @@ development length the 99 % point of the development ratio (the centre line agai
 developed speed of the local flux) averaged over the same outputs; beside each, its
 batch error (batch_error: the scatter of five consecutive batches of those outputs, an
 estimate of how far another run of the same case, perturbed at round-off, may read).
-Beside Durst et al.'s
-correlation, the development length of the flat-inlet Navier-Stokes solution at the same
-Re (sph.study.entrance_reference): the correlation is a fit of such solutions, a few
-percent from them where it blends its limits.
+Beside Durst et al.'s correlation, the development length of the flat-inlet Navier-Stokes
+solution at the same Re (sph.study.entrance_reference): the correlation is a fit of such
+solutions, a few percent from them where it blends its limits.
 """
 from __future__ import annotations
 
@@ -37,9 +36,9 @@ TARGETS = {"flow_rate": 0.01, "pressure_along_x": 0.01, "start_up": 0.01, "entra
 #: consecutive batches of the steady outputs whose scatter estimates the standard error of
 #: a steady mean (batch means). A run's acoustic and particle noise makes its readings
 #: scatter from run to run: the 3D plug pipe at Re 10, 8 across, read L_e / D = 0.771,
-#: 0.824, 0.845 and 0.856 with kernel-sum offsets of 0, +-8.3e-4 and the first shift's
-#: (density changes of 1e-6), a standard deviation of 4.1 % of Durst's length; its batch
-#: error is 5.2 %
+#: 0.824, 0.845 and 0.856 with kernel-sum offsets of 0, +-8.3e-4 kg/m^3 and the first
+#: shift's (density changes of 1e-6), a standard deviation of 4.1 % of Durst's length; its
+#: batch error is 5.2 %
 BATCHES = 5
 
 
