@@ -8,7 +8,8 @@
 # summed, about 10 minutes on 2 cores, in the last full runs, and the open pipe at Re 50
 # about 9 min more on one core): the open channel's Hagen-Poiseuille flow and development
 # at 20 across (Re 10, 50, 100: the convergence of the development length), the Womersley
-# pipe at alpha 10 and 20 at 20 across, the open pipe's development at Re 10 and 50 (3D),
+# pipe at alpha 10 and 20 at 20 across, the open pipe's development at Re 10 (8 and 12
+# across) and 50 (3D),
 # 10 flow-through times of both inlets (the ends' long-run health), the planar channel
 # against the round pipe (the thesis's grid at 17 and 29 particles across) and the
 # thesis's fixed h at 2500 particles.
@@ -38,10 +39,10 @@ studies:
     grid:
       particles: [900, 2500]
   open_pipe_entrance_re10:
-    description: "Open pipe (3D), plug inflow at Re 10: 8 across, 3 D long, 3.3 flow-through times"
+    description: "Open pipe (3D), plug inflow at Re 10: 8/12 across, 3 D long, 3.3 flow-through times (12 across: about 7 min on 2 cores)"
     analysis: open
     grid:
-      particles_across: [8]
+      particles_across: [8, 12]
     fixed:
       scene: open_pipe
       inlet: plug
