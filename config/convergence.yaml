@@ -39,7 +39,7 @@ studies:
     grid:
       particles: [900, 2500]
   open_pipe_entrance_re10:
-    description: "Open pipe (3D), plug inflow at Re 10: 8/12 across, 3 D long, 3.3 flow-through times (12 across: about 7 min on 2 cores)"
+    description: "Open pipe (3D), plug inflow at Re 10: 8/12 across, 3 D long, 3.3 flow-through times (12 across: about 13 min on one core)"
     analysis: open
     grid:
       particles_across: [8, 12]
