@@ -9,7 +9,8 @@
 # about 9 min more on one core): the open channel's Hagen-Poiseuille flow and development
 # at 20 across (Re 10, 50, 100: the convergence of the development length), the Womersley
 # pipe at alpha 10 and 20 at 20 across, the open pipe's development at Re 10 (8 and 12
-# across) and 50 (3D),
+# across) and 50 (3D) and its Hagen-Poiseuille flow at 20 across (5 D: 285 s and 423 s
+# on one core),
 # 10 flow-through times of both inlets (the ends' long-run health), the planar channel
 # against the round pipe (the thesis's grid at 17 and 29 particles across) and the
 # thesis's fixed h at 2500 particles.
@@ -50,6 +51,20 @@ studies:
       length_ratio: 3.0
       t_end: 1.0
       output_interval: 0.01
+    case_notebooks: false
+    study_notebook: false
+  open_pipe_hagen_poiseuille_20:
+    description: "Open pipe (3D), pressure-driven: two pressure drops at 20 across, 5 D long, to nu t / D^2 = 0.3 (about 5 and 7 min on one core)"
+    analysis: open
+    grid:
+      v0: [1.0e-3, 2.0e-3]
+    fixed:
+      scene: open_pipe
+      inlet: pressure
+      particles_across: 20
+      length_ratio: 5.0
+      t_end: 0.3
+      output_interval: 0.02
     case_notebooks: false
     study_notebook: false
   open_pipe_entrance_re50:

@@ -258,8 +258,9 @@ def test_convergence_overlay_only_adds_cases_to_the_extended_config():
     """config/convergence.yaml merged over config/extended.yaml (as Snakemake merges two
     --configfile's): the merged config is valid, every extended case stays a case with the
     same parameters (so only the added cases run), and what was left out of the extended
-    run comes back: the 20-across development, the open pipe's development (Re 10 and 50),
-    the long runs and the channel against the pipe."""
+    run comes back: the 20-across development, the open pipe's development (Re 10 and 50)
+    and its Hagen-Poiseuille flow at 20 across, the long runs and the channel against the
+    pipe."""
     import copy
 
     import yaml
@@ -282,7 +283,7 @@ def test_convergence_overlay_only_adds_cases_to_the_extended_config():
         "open_hagen_poiseuille", "pulsatile_pipe_a10_20",
         "open_entrance_re10", "open_entrance_re50", "open_entrance_re100", "lean_fixed_h",
         "open_pipe_entrance_re10", "open_pipe_entrance_re50", "open_health_pressure",
-        "open_health_plug", "channel_pipe"}
+        "open_health_plug", "channel_pipe", "open_pipe_hagen_poiseuille_20"}
     for name in ("open_entrance_re10", "open_entrance_re50", "open_entrance_re100"):
         assert sorted(c["particles_across"] for c in merged_cases[name].values()) == [10, 20]
         assert [c["particles_across"] for c in extended_cases[name].values()] == [10]
