@@ -328,3 +328,24 @@ def test_batch_error_is_the_scatter_of_consecutive_batch_readings():
     assert open_study.batch_error(lines, lambda line: line[0] ** 2) == pytest.approx(
         np.std(means**2, ddof=1) / math.sqrt(k))
     assert math.isnan(open_study.batch_error(np.ones(k - 1)))
+
+
+def test_pressure_driven_sentence_reads_each_scene_at_its_finest_resolution():
+    """The landing sentence's Hagen-Poiseuille part: per scene the finest resolution's worst
+    flow-rate and start-up errors over its drops, not the worst of every resolution (the
+    8-across pipe's +1.9 % said nothing of the 20-across target)."""
+    import pandas as pd
+
+    from sph.study import open_flow as open_study
+
+    table = pd.DataFrame({
+        "scene": ["open_pipe"] * 4 + ["open_channel"] * 2,
+        "inlet": ["pressure"] * 6, "status": ["completed"] * 6,
+        "particles_across": [8, 8, 20, 20, 10, 20],
+        "pressure_drop": [0.05, 0.1, 0.08, 0.16, 0.03, 0.03], "reynolds": [1.0] * 6,
+        "flow_rate_error": [0.019, 0.018, -0.0009, -0.0012, 0.0073, 0.003],
+        "start_up_error": [0.042, 0.037, 0.0184, 0.0183, 0.011, 0.0073]})
+    text = open_study.sentence(table)
+    assert "open_pipe 20 across: flow rate within 0.12 %, start-up within 1.8 % (2 pressure drops)" in text
+    assert "open_channel 20 across: flow rate within 0.3 %, start-up within 0.73 % (1 pressure drop)" in text
+    assert "1.9 %" not in text and "4.2 %" not in text

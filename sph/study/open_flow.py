@@ -239,9 +239,7 @@ def sentence(table: pd.DataFrame) -> str:
     parts = []
     hp = hagen_poiseuille(table)
     if len(hp):
-        worst = hp.flow_rate_error.abs().max()
-        parts.append(f"Pressure-driven, the flow rate is within {100 * worst:.2g} % of "
-                     f"Hagen-Poiseuille's in {len(hp)} cases (target 1 %)")
+        parts.append(_hagen_poiseuille_text(hp))
     entrance = entrance_lengths(table)
     if len(entrance):
         finest = entrance.loc[entrance.groupby(["scene", "reynolds"]).particles_across.idxmax()]
@@ -254,6 +252,22 @@ def sentence(table: pd.DataFrame) -> str:
         parts.append(f"the development length against Durst et al. 2005 at the finest "
                      f"resolution (target 5 %): {text}")
     return "; ".join(parts) + "." if parts else "No open-duct case completed."
+
+
+def _hagen_poiseuille_text(hp: pd.DataFrame) -> str:
+    """The pressure-driven part of the sentence: per scene at its finest resolution (a
+    coarser run's larger error says nothing of the targets' resolution), the worst flow-rate
+    and start-up errors over its pressure drops."""
+    finest = hp[hp.particles_across == hp.groupby("scene").particles_across.transform("max")]
+    scenes = []
+    for scene, rows in finest.groupby("scene"):
+        text = (f"{scene} {rows.particles_across.iloc[0]} across: flow rate within "
+                f"{100 * rows.flow_rate_error.abs().max():.2g} %")
+        if "start_up_error" in rows:
+            text += f", start-up within {100 * rows.start_up_error.max():.2g} %"
+        scenes.append(text + f" ({len(rows)} pressure drop{'s' if len(rows) > 1 else ''})")
+    return ("Pressure-driven, against Hagen-Poiseuille's flow rate and the start-up series at "
+            "the finest resolution (targets 1 %): " + ", ".join(scenes))
 
 
 def _spread_text(spread: float) -> str:
