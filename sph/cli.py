@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import signal
 import sys
@@ -162,7 +163,10 @@ def command_run(args) -> int:
     io.write_dataset(ds, args.out)
     print(f"[sph] {ds.attrs['status']} in {ds.attrs['wall_seconds']:.1f} s -> {args.out}"
           + (f" ({ds.attrs['divergence_reason']} at t = {ds.attrs['divergence_time']:.4g} s)"
-             if ds.attrs["status"] == "diverged" else ""), file=sys.stderr)
+             if ds.attrs["status"] == "diverged" else "")
+          + (f" (particles clumped from t = {ds.attrs['clumping_time']:.4g} s: the closest two "
+             f"came to {ds.attrs['closest_pair_spacing_min']:.2f} dx)"
+             if math.isfinite(ds.attrs["clumping_time"]) else ""), file=sys.stderr)
     return 0
 
 

@@ -508,6 +508,23 @@ class System:
         return int(_count_inside(self.pos, self.n_fluid, nl.offsets, nl.neighbours,
                                  self.support * self.h, self.periods))
 
+    def closest_fluid_pair(self) -> float:
+        """The smallest distance between two fluid particles, m (inf with fewer than two)."""
+        nl = self.nlist
+        return float(_closest_pair(self.pos, self.n_fluid, nl.offsets, nl.neighbours,
+                                   self.periods))
+
+
+@njit(cache=True)
+def _closest_pair(pos, n_fluid, offsets, nbrs, periods):
+    closest = math.inf
+    for a in range(n_fluid):
+        for k in range(offsets[a], offsets[a + 1]):
+            b = nbrs[k]
+            if b < n_fluid and b != a:
+                closest = min(closest, equations.separation(pos, a, b, periods)[3])
+    return closest
+
 
 @njit(cache=True)
 def _count_inside(pos, n_fluid, offsets, nbrs, radius, periods):

@@ -33,6 +33,8 @@ VARIABLES = {
                                "exact x velocity averaged over the same particles"),
     "mean_velocity_x": (("time",), "m s-1", "mass-weighted mean x velocity of the fluid"),
     "max_density_deviation": (("time",), "1", "maximum |rho/rho0 - 1| over the fluid"),
+    "closest_pair_spacing": (("time",), "1", "distance of the closest two fluid particles "
+                             "divided by the initial spacing dx"),
     "simulated_time": (("time",), "s", "time of the step at which the output was taken "
                        "(the first step to reach the output time; the errors are measured "
                        "against the exact solution at this time)"),
@@ -110,7 +112,7 @@ def to_dataset(records, snapshots, scene, params, derived) -> xr.Dataset:
 
     data = {name: series(name) for name in
             ("error_l2", "error_max", "error_thesis", "mean_velocity_x", "max_density_deviation",
-             "max_mach_number", "simulated_time")}
+             "max_mach_number", "closest_pair_spacing", "simulated_time")}
     data["snapshot_time"] = np.array([s["time"] for s in snapshots], dtype=float)
     for k in range(dim):
         data[f"position_{AXES[k]}"] = snap("position", k)

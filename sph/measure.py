@@ -13,6 +13,8 @@ def measure(system, scene, t: float) -> dict:
     the scene's ``error_norm`` where it has one (a flow that reverses: sph.scenes.pulsation);
     error_max: max |v - v_exact| / reference speed;
     max_mach_number: the largest fluid particle speed / c0 (weakly compressible: << 1);
+    closest_pair_spacing: the distance of the closest two fluid particles / dx (about 1 on
+    a lattice; a clump, e.g. the pairing instability, takes it far below: sph.solver);
     error_thesis: mean over profile bins of |u_bin - u_exact,bin| / |u_exact,bin| (the
     thesis's section measurement, over the whole periodic segment since the flow is
     uniform along it). Each bin's exact value is the exact velocity averaged over the
@@ -29,7 +31,8 @@ def measure(system, scene, t: float) -> dict:
         pos, vel, mass = pos[fluid], vel[fluid], mass[fluid]
     record = {"time": t, "mean_velocity_x": float(np.sum(mass * vel[:, 0]) / np.sum(mass)),
               "max_density_deviation": float(np.abs(system.rho[:n] / system.rho0 - 1).max()),
-              "max_mach_number": float(np.sqrt(np.sum(vel**2, axis=1)).max() / system.c0)}
+              "max_mach_number": float(np.sqrt(np.sum(vel**2, axis=1)).max() / system.c0),
+              "closest_pair_spacing": system.closest_fluid_pair() / system.dx}
     if scene.exact_velocity is None:
         exact = np.full_like(vel, np.nan)
         record.update(error_l2=np.nan, error_max=np.nan)

@@ -234,6 +234,9 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
     _P("speed_bound", 10.0, "-", float, "diverged when a particle speed exceeds this x the "
        "reference speed",
        1.0, 1e9),
+    _P("clumping_spacing", 0.5, "-", float, "clumped (recorded, the run goes on) when the "
+       "closest two fluid particles come nearer than this x the spacing dx (sph.solver)",
+       0.0, 1.0, exclusive_minimum=True),
     _P("neighbour_skin", None, "-", float, "Verlet-list skin / particle spacing (null = 0.5 in "
        "2D, 0.25 in 3D)", 0.0, 5.0, nullable=True),
     _P("threads", 1, "-", int, "threads for the particle loops", 1, 256, physics=False),

@@ -372,6 +372,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
             else:
                 snapshots.append(_snapshot(system, scene, now))
         elapsed = clock.perf_counter() - started - compile_clock.seconds
+    clumped_at, closest = _clumping(records, p["clumping_spacing"])
     derived = {key: info[key] for key in (
         "dx", "h", "support_radius", "particles_along", "segment_length", "fluid_particles",
         "wall_particles", "dt", "c0", "reynolds", "dim", "acoustic_dt_factor", "mach_number",
@@ -383,6 +384,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         initial_density_deviation=system.initial_density_deviation,
         largest_mass_correction=system.mass_correction, status=status, divergence_reason=reason,
         divergence_time=failed_at, divergence_step=failed_step,
+        clumping_time=clumped_at, closest_pair_spacing_min=closest,
         exact_solution=scene.exact_source if scene.exact_velocity else "",
         no_exact_reason=scene.no_exact_reason,
         # what the auto settings resolved to (the parameters keep their own names)
@@ -457,6 +459,21 @@ def _consistent_masses(system: System) -> tuple[int, float]:
             break
         system.mass[:n] *= ratio
     return iteration, float(np.abs(system.mass[:n] / original - 1).max())
+
+
+def _clumping(records: list[dict], spacing: float) -> tuple[float, float]:
+    """(the first output time at which the closest two fluid particles are nearer than
+    ``spacing`` x dx, NaN if none; the smallest closest-pair spacing over the outputs / dx).
+
+    A clump is not a divergence: the run goes on, and the file and the stability map say
+    when it formed. Healthy runs keep the closest pair at 0.66 dx or more (the open plug
+    channel's inlet, 10 across; random and jittered starts 0.88 and 0.94 dx; lattices 1 dx);
+    the pairing instability of the quintic in the periodic pipe at Re 100 (10 across) takes
+    it from 0.83-0.9 dx to 0.37 dx within 0.05 s, where its error jumps from 0.2 % to 10 %."""
+    closest = np.array([r["closest_pair_spacing"] for r in records], dtype=float)
+    below = np.flatnonzero(closest < spacing)
+    first = float(records[below[0]]["time"]) if below.size else math.nan
+    return first, float(closest.min()) if closest.size else math.nan
 
 
 def _exchange(system: System, scene: scenes.Scene) -> str:

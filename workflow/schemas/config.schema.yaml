@@ -682,6 +682,18 @@ properties:
                   maximum: 1000000000.0
                 description: 'values to sweep: diverged when a particle speed exceeds this x the reference
                   speed [-]'
+              clumping_spacing:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items:
+                  description: clumped (recorded, the run goes on) when the closest two fluid particles
+                    come nearer than this x the spacing dx (sph.solver) [-]
+                  type: number
+                  exclusiveMinimum: 0.0
+                  maximum: 1.0
+                description: 'values to sweep: clumped (recorded, the run goes on) when the closest two
+                  fluid particles come nearer than this x the spacing dx (sph.solver) [-]'
               neighbour_skin:
                 type: array
                 minItems: 1
@@ -1089,6 +1101,12 @@ properties:
                 type: number
                 minimum: 1.0
                 maximum: 1000000000.0
+              clumping_spacing:
+                description: clumped (recorded, the run goes on) when the closest two fluid particles
+                  come nearer than this x the spacing dx (sph.solver) [-]
+                type: number
+                exclusiveMinimum: 0.0
+                maximum: 1.0
               neighbour_skin:
                 description: Verlet-list skin / particle spacing (null = 0.5 in 2D, 0.25 in 3D) [-]
                 type:
