@@ -109,9 +109,27 @@ def test_classify_and_stability_tables():
     assert ranges.loc["k", "accurate"] == "1" and ranges.loc["k", "stable"] == "1, 4"
     assert ranges.loc["q", "diverged"] == "4, 8"
     counts = analysis.stability_counts(table)
-    assert counts.loc["k"].tolist() == [1, 1, 1] and counts.loc["q"].tolist() == [1, 0, 2]
+    assert counts.loc["k"].tolist() == [1, 1, 0, 1] and counts.loc["q"].tolist() == [1, 0, 0, 2]
     sentence = sentences.stability_sentence(table)
     assert "Of 6 runs, 2 are accurate" in sentence and "dt_factor = 4, 8" in sentence
+    assert "clump" not in sentence
+
+
+def test_a_completed_run_whose_particles_clumped_is_classed_clumped_whatever_its_error():
+    cases = pd.DataFrame(dict(
+        case=list("abc"), kernel="k", dt_factor=[1, 2, 4], status="completed",
+        error_l2_final=[0.002, 0.003, 0.2], clumping_time=[np.nan, 0.7, 0.3],
+        divergence_reason="", divergence_time=np.nan, t_end=1.0, wall_seconds=1.0))
+    assert list(analysis.classify(cases)) == ["accurate", "clumped", "clumped"]
+    table = analysis.stability_table({"extremes_dt": cases}, {"extremes_dt": "dt_factor"})
+    assert table["clumping_time"].tolist()[1:] == [0.7, 0.3]
+    ranges = analysis.stable_ranges(table).iloc[0]
+    assert ranges["stable"] == "1" and ranges["clumped"] == "2, 4"
+    assert ranges["diverged"] == "none"
+    assert analysis.stability_counts(table).loc["k"].tolist() == [1, 0, 2, 0]
+    sentence = sentences.stability_sentence(table)
+    assert "1 are accurate" in sentence and "2 clumped" in sentence
+    assert "clumping comes from dt_factor = 2, 4" in sentence
 
 
 def test_length_comparison_and_scale_effect():

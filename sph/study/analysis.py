@@ -28,8 +28,9 @@ TARGETS = (0.05, 0.01, 1e-3, 1e-4)
 #: A completed run with final relative L2 error below this is "accurate".
 ACCURATE = 0.01
 #: Classification labels, from good to bad (the order of the map's colours).
-CLASSES = ("accurate", "inaccurate", "diverged")
-CLASS_COLOURS = {"accurate": "#4daf4a", "inaccurate": "#ffbf00", "diverged": "#e41a1c"}
+CLASSES = ("accurate", "inaccurate", "clumped", "diverged")
+CLASS_COLOURS = {"accurate": "#4daf4a", "inaccurate": "#ffbf00", "clumped": "#984ea3",
+                 "diverged": "#e41a1c"}
 KERNELS = ("gaussian", "quadratic", "cubic", "quintic", "wendland")
 #: The default of each swept axis of the extremes study (the centre of the sweep).
 AXIS_DEFAULTS = {"dt_factor": 1.0, "h_over_dx": None, "sound_speed_factor": 10.0,
@@ -204,11 +205,15 @@ def _recommend(table: pd.DataFrame, targets: Iterable[float], cost: str, error: 
 def classify(cases: pd.DataFrame, error: str = "error_l2_final",
              threshold: float = ACCURATE) -> pd.Series:
     """"accurate" (completed, error < threshold), "inaccurate" (completed, larger
-    or non-finite error) or "diverged" (diverged or failed)."""
+    or non-finite error), "clumped" (completed, but particles clumped: the
+    case's clumping_time, sph.solver, whatever its error) or "diverged"
+    (diverged or failed)."""
     errors = _numeric(cases[error])
     completed = cases["status"] == "completed"
+    clumped = _numeric(cases["clumping_time"]).notna() if "clumping_time" in cases else False
     labels = np.where(~completed, "diverged",
-                      np.where(errors < threshold, "accurate", "inaccurate"))
+                      np.where(clumped, "clumped",
+                               np.where(errors < threshold, "accurate", "inaccurate")))
     return pd.Series(labels, index=cases.index, name="class")
 
 
@@ -241,6 +246,7 @@ def stability_table(studies: Mapping[str, pd.DataFrame], axes: Mapping[str, str]
                              status=case["status"],
                              divergence_reason=case.get("divergence_reason", ""),
                              divergence_time=case.get("divergence_time", math.nan),
+                             clumping_time=case.get("clumping_time", math.nan),
                              t_end=case.get("t_end", math.nan),
                              wall_seconds=case.get("wall_seconds", math.nan),
                              case=case["case"]))
@@ -272,8 +278,9 @@ def _sort_values(values: Iterable) -> list:
 
 def stable_ranges(table: pd.DataFrame, wanted: str = "accurate") -> pd.DataFrame:
     """Per scene, kernel and axis: the swept values classified ``wanted`` (and
-    the not-diverged ones), the contiguous range around the default and the
-    values outside it. Works on the output of :func:`stability_table`."""
+    the stable ones: neither diverged nor clumped), the contiguous range around
+    the default and the values outside it. Works on the output of
+    :func:`stability_table`."""
     rows = []
     table = table if "scene" in table else table.assign(scene="")
     for (scene, kernel, axis), group in table.groupby(_group_keys(table, "kernel", "axis"),
@@ -281,13 +288,15 @@ def stable_ranges(table: pd.DataFrame, wanted: str = "accurate") -> pd.DataFrame
         values = _sort_values(group["value"])
         by_value = {v: group[group["value"] == v]["class"].iloc[0] for v in values}
         good = [v for v in values if by_value[v] == wanted]
-        stable = [v for v in values if by_value[v] != "diverged"]
+        stable = [v for v in values if by_value[v] not in ("diverged", "clumped")]
         rows.append(dict(scene=scene, kernel=kernel, axis=axis,
                          swept=", ".join(axis_value_text(v) for v in values),
                          accurate=", ".join(axis_value_text(v) for v in good) or "none",
                          stable=", ".join(axis_value_text(v) for v in stable) or "none",
                          diverged=", ".join(axis_value_text(v) for v in values
                                             if by_value[v] == "diverged") or "none",
+                         clumped=", ".join(axis_value_text(v) for v in values
+                                           if by_value[v] == "clumped") or "none",
                          accurate_range=_range_text(values, good),
                          stable_range=_range_text(values, stable)))
     return pd.DataFrame(rows)

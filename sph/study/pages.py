@@ -160,8 +160,9 @@ def stability_map(table: pd.DataFrame, kernel: str, scene: str | None = None):
         for j, value in enumerate(_sort_values(part["value"])):
             case = part[part["value"] == value].iloc[0]
             ax.add_patch(plt.Rectangle((j, i), 0.95, 0.9, color=CLASS_COLOURS[case["class"]]))
-            label = percent(case["error"], 2) if case["class"] != "diverged" else \
-                f"t={float(case['divergence_time']):.2g}s"
+            label = (f"t={float(case['divergence_time']):.2g}s" if case["class"] == "diverged"
+                     else f"{percent(case['error'], 2)} t={float(case['clumping_time']):.2g}s"
+                     if case["class"] == "clumped" else percent(case["error"], 2))
             ax.text(j + 0.47, i + 0.6, axis_value_text(value), ha="center", va="center",
                     fontsize=8, weight="bold")
             ax.text(j + 0.47, i + 0.28, label, ha="center", va="center", fontsize=6.5)
@@ -171,7 +172,7 @@ def stability_map(table: pd.DataFrame, kernel: str, scene: str | None = None):
     ax.set_xticks([])
     ax.invert_yaxis()
     ax.set_title(_scene_title(f"Stability map, {kernel}", scene or "")
-                 + " (value; error or divergence time)")
+                 + " (value; error, clumping or divergence time)")
     ax.legend(handles=[Patch(color=CLASS_COLOURS[c], label=c) for c in CLASSES],
               loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
     for side in ("top", "right", "bottom", "left"):

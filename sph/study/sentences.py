@@ -67,15 +67,19 @@ def stability_sentence(table: pd.DataFrame) -> str:
     if not len(table):
         return "The stability study has no cases."
     counts = table["class"].value_counts()
-    diverged = table[table["class"] == "diverged"]
+    clumped = (f", {counts['clumped']} clumped (completed with two particles nearer than "
+               f"the clumping spacing)" if counts.get("clumped", 0) else "")
     parts = [f"Of {len(table)} runs, {counts.get('accurate', 0)} are accurate (< "
-             f"{percent(ACCURATE, 2)}), {counts.get('inaccurate', 0)} inaccurate and "
+             f"{percent(ACCURATE, 2)}), {counts.get('inaccurate', 0)} inaccurate{clumped} and "
              f"{counts.get('diverged', 0)} diverged"]
-    if len(diverged):
-        several = "scene" in diverged and table["scene"].nunique() > 1
-        by_axis = diverged.groupby(["scene", "axis"] if several else "axis")["value_text"].apply(
+    several = "scene" in table and table["scene"].nunique() > 1
+    for label, lead in (("diverged", "divergence"), ("clumped", "clumping")):
+        part = table[table["class"] == label]
+        if not len(part):
+            continue
+        by_axis = part.groupby(["scene", "axis"] if several else "axis")["value_text"].apply(
             lambda v: ", ".join(_sort_values(v)))
-        parts.append("; divergence comes from " + "; ".join(
+        parts.append(f"; {lead} comes from " + "; ".join(
             (f"{key[1]} = {values} ({key[0]})" if several else f"{key} = {values}")
             for key, values in by_axis.items()))
     scenes = sorted(set(table["scene"]) - {""}) if "scene" in table else []

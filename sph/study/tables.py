@@ -59,6 +59,10 @@ def _number(value: Any, default: float = float("nan")) -> float:
         return default
 
 
+#: series every case records beside the errors (sph.measure)
+COMMON_SERIES = ("mean_velocity_x", "max_density_deviation", "closest_pair_spacing")
+
+
 def _final_and_mean(series: np.ndarray) -> tuple[float, float]:
     finite = series[np.isfinite(series)]
     if series.size == 0 or finite.size == 0:
@@ -68,7 +72,7 @@ def _final_and_mean(series: np.ndarray) -> tuple[float, float]:
 
 def scene_series(ds: xr.Dataset) -> list[str]:
     """Time series a scene records beside the common ones (error_decay, flux_ratio, ...)."""
-    common = {*METRICS, "mean_velocity_x", "max_density_deviation"}
+    common = {*METRICS, *COMMON_SERIES}
     return sorted(name for name, var in ds.data_vars.items()
                   if var.dims == ("time",) and name not in common)
 
@@ -85,6 +89,8 @@ def summarize_case(ds: xr.Dataset, case: str, grid_keys: Iterable[str] = ()) -> 
     times = ds["time"].values if "time" in ds.coords else np.zeros(0)
     row.update(status=status, divergence_reason=str(attrs.get("divergence_reason", "")),
                divergence_time=_number(attrs.get("divergence_time")),
+               clumping_time=_number(attrs.get("clumping_time")),
+               closest_pair_spacing_min=_number(attrs.get("closest_pair_spacing_min")),
                outputs=int(times.size),
                time_reached=float(times[-1]) if times.size else float("nan"))
     for metric in METRICS:
@@ -119,7 +125,7 @@ def timeseries_rows(ds: xr.Dataset, case: str, grid_keys: Iterable[str] = ()) ->
         row = {"case": case, **grid_values, "status": status, "time": float(time)}
         for metric in METRICS:
             row[metric] = float(ds[metric].values[index]) if metric in ds else float("nan")
-        for extra in ("mean_velocity_x", "max_density_deviation", *scene_series(ds)):
+        for extra in (*COMMON_SERIES, *scene_series(ds)):
             if extra in ds:
                 row[extra] = float(ds[extra].values[index])
         rows.append(row)
