@@ -99,7 +99,11 @@ class Kernel:
     # The same in 3D (the pipe at Re 100, 10 across, L2 at t = 0.6 s): quintic 25 % without,
     # unstable after 0.3 s at 0.3, 0.16 % at 1, 0.54 % at 3. The others are not cured:
     # gaussian 15 % at 1, 5.3 % at 3; cubic 16 % at 1, diverged at 3; quadratic and
-    # Wendland not measured (quadratic keeps 0, as in 2D).
+    # Wendland not measured (quadratic keeps 0, as in 2D). At 1 (the default) to t = 1 s,
+    # the quintic's and the gaussian's lattices clump between 0.6 and 0.7 s (quintic 0.15 %
+    # at 0.5 s, 23 % at 1 s; 20 across 0.10 % to 0.6 s, 2.5 % at 1 s), Wendland holds
+    # (0.30 %, 0.27 %): the pairing instability (Dehnen & Aly 2012), which no background
+    # pressure cures; the run records it (clumping_time, sph.solver).
     background_pressure_3d: float = 1.0
 
     def loop_code(self, disordered: bool) -> int:
