@@ -97,6 +97,9 @@ def test_entrance_length_grows_with_reynolds_number(tmp_path, monkeypatch):
         ds = solver.run(channel(inlet="plug", v0=1.5 * u, length_ratio=ratio, t_end=t_end,
                                 output_interval=t_end / 6))
         assert ds.attrs["status"] == "completed", ds.attrs["divergence_reason"]
+        # particles created at the inlet never land on another one (a clump, sph.solver)
+        assert ds.attrs["closest_pair_spacing_min"] > ds.attrs["clumping_spacing"]
+        assert math.isnan(ds.attrs["clumping_time"])
         # a uniform inflow fills its buffer column by column: never more than full (a fluid
         # particle pushed back across the plane, kept, would add one), and short by at most
         # the columns whose new particles wait (sph.open_ends.LAG)
@@ -138,6 +141,7 @@ def test_entrance_length_grows_with_reynolds_number(tmp_path, monkeypatch):
         assert stored.length_over_d() == solution.length_over_d()
     open_study._flat_inlet.cache_clear()
     assert len(table) == 2
+    assert (open_study.health(cases)["closest_pair_spacing_min"] > 0.5).all()
     for row in table.itertuples():
         assert math.isclose(row.flat_inlet_error, row.entrance_length_over_d / row.flat_inlet_over_d - 1)
         assert 0 < row.development_line_rms <= row.development_line_error < 1 / 3

@@ -94,7 +94,10 @@ def case_row(ds, case: str) -> dict:
            "reynolds": mean_factor * float(a["reference_speed"]) * diameter / nu,
            "steps": int(a["steps"]), "wall_seconds": float(a["wall_seconds"]),
            "fluid_particles": int(a["fluid_particles"]),
-           "pressure_drop": float(a.get("pressure_drop_applied", np.nan))}
+           "pressure_drop": float(a.get("pressure_drop_applied", np.nan)),
+           # the lattice's health (sph.solver._clumping): a void or a clump at the inlet
+           "closest_pair_spacing_min": float(a.get("closest_pair_spacing_min", np.nan)),
+           "clumping_time": float(a.get("clumping_time", np.nan))}
     row["flow_throughs"] = row["t_end"] * mean_factor * float(a["reference_speed"]) / length
     steps = max(row["steps"], 1)
     row["microseconds_per_particle_step"] = 1e6 * row["wall_seconds"] / (steps * row["fluid_particles"])
@@ -203,7 +206,8 @@ def hagen_poiseuille(table: pd.DataFrame) -> pd.DataFrame:
     columns = ["scene", "particles_across", "pressure_drop", "flow_rate", "flow_rate_hp",
                "flow_rate_error", "flow_rate_spread", "pressure_line_error", "steady_error_l2",
                "start_up_error",
-               "pressure_at_inlet_error", "pressure_at_outlet_error"]
+               "pressure_at_inlet_error", "pressure_at_outlet_error", "closest_pair_spacing_min",
+               "clumping_time"]
     rows = table[(table.get("inlet") == "pressure") & (table.status == "completed")]
     return rows[[c for c in columns if c in rows]].sort_values(["scene", "pressure_drop", "particles_across"])
 
@@ -224,7 +228,8 @@ def health(table: pd.DataFrame) -> pd.DataFrame:
     columns = ["scene", "inlet", "reynolds", "particles_across", "status", "flow_throughs",
                "particles_created", "particles_removed", "count_drift",
                "inlet_buffer_min_over_initial", "mass_balance_error",
-               "pressure_at_inlet_error", "pressure_at_outlet_error"]
+               "pressure_at_inlet_error", "pressure_at_outlet_error", "closest_pair_spacing_min",
+               "clumping_time"]
     rows = table[table.inlet != "periodic"]
     return rows[[c for c in columns if c in rows]].sort_values(["scene", "inlet", "reynolds", "particles_across"])
 
