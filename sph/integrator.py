@@ -508,22 +508,22 @@ class System:
         return int(_count_inside(self.pos, self.n_fluid, nl.offsets, nl.neighbours,
                                  self.support * self.h, self.periods))
 
-    def closest_fluid_pair(self) -> float:
-        """The smallest distance between two fluid particles, m (inf with fewer than two)."""
+    def nearest_fluid_distances(self) -> np.ndarray:
+        """Each fluid particle's distance to its nearest other fluid particle, m (inf where
+        none is within the neighbour list's radius)."""
         nl = self.nlist
-        return float(_closest_pair(self.pos, self.n_fluid, nl.offsets, nl.neighbours,
-                                   self.periods))
+        nearest = np.full(self.n_fluid, np.inf)
+        _nearest_fluid(self.pos, self.n_fluid, nl.offsets, nl.neighbours, self.periods, nearest)
+        return nearest
 
 
 @njit(cache=True)
-def _closest_pair(pos, n_fluid, offsets, nbrs, periods):
-    closest = math.inf
+def _nearest_fluid(pos, n_fluid, offsets, nbrs, periods, nearest):
     for a in range(n_fluid):
         for k in range(offsets[a], offsets[a + 1]):
             b = nbrs[k]
             if b < n_fluid and b != a:
-                closest = min(closest, equations.separation(pos, a, b, periods)[3])
-    return closest
+                nearest[a] = min(nearest[a], equations.separation(pos, a, b, periods)[3])
 
 
 @njit(cache=True)

@@ -34,7 +34,8 @@ VARIABLES = {
     "mean_velocity_x": (("time",), "m s-1", "mass-weighted mean x velocity of the fluid"),
     "max_density_deviation": (("time",), "1", "maximum |rho/rho0 - 1| over the fluid"),
     "closest_pair_spacing": (("time",), "1", "distance of the closest two fluid particles "
-                             "divided by the initial spacing dx"),
+                             "(with open ends: of one between the inlet and outlet planes "
+                             "to its nearest) divided by the initial spacing dx"),
     "simulated_time": (("time",), "s", "time of the step at which the output was taken "
                        "(the first step to reach the output time; the errors are measured "
                        "against the exact solution at this time)"),

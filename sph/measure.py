@@ -14,7 +14,8 @@ def measure(system, scene, t: float) -> dict:
     error_max: max |v - v_exact| / reference speed;
     max_mach_number: the largest fluid particle speed / c0 (weakly compressible: << 1);
     closest_pair_spacing: the distance of the closest two fluid particles / dx (about 1 on
-    a lattice; a clump, e.g. the pairing instability, takes it far below: sph.solver);
+    a lattice; a clump, e.g. the pairing instability, takes it far below: sph.solver),
+    with open ends over the particles between the inlet and outlet planes;
     error_thesis: mean over profile bins of |u_bin - u_exact,bin| / |u_exact,bin| (the
     thesis's section measurement, over the whole periodic segment since the flow is
     uniform along it). Each bin's exact value is the exact velocity averaged over the
@@ -23,16 +24,18 @@ def measure(system, scene, t: float) -> dict:
     n = system.n_fluid
     pos, vel, mass = system.pos[:n], system.vel[:n], system.mass[:n]
     lines = {}
+    nearest = system.nearest_fluid_distances()
     if scene.open_ends is not None:  # the counts, and lines along the duct over its fluid
         lines = _open_measures(system, scene)
         fluid = scene.open_ends.kind == 0
+        nearest = nearest[fluid]  # the buffers' crowding is the open ends' own (sph.open_ends)
         if scene.measured is not None:
             fluid &= scene.measured(pos)
         pos, vel, mass = pos[fluid], vel[fluid], mass[fluid]
     record = {"time": t, "mean_velocity_x": float(np.sum(mass * vel[:, 0]) / np.sum(mass)),
               "max_density_deviation": float(np.abs(system.rho[:n] / system.rho0 - 1).max()),
               "max_mach_number": float(np.sqrt(np.sum(vel**2, axis=1)).max() / system.c0),
-              "closest_pair_spacing": system.closest_fluid_pair() / system.dx}
+              "closest_pair_spacing": float(nearest.min(initial=np.inf)) / system.dx}
     if scene.exact_velocity is None:
         exact = np.full_like(vel, np.nan)
         record.update(error_l2=np.nan, error_max=np.nan)

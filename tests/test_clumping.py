@@ -13,7 +13,7 @@ from cli_helpers import cli
 from sph import solver
 
 
-def _brute_force_closest(pos, n_fluid, periods):
+def _brute_force_nearest(pos, n_fluid, periods):
     fluid = pos[:n_fluid]
     d = fluid[:, None, :] - fluid[None, :, :]
     for axis, period in enumerate(periods):
@@ -21,7 +21,7 @@ def _brute_force_closest(pos, n_fluid, periods):
             d[..., axis] -= period * np.round(d[..., axis] / period)
     r = np.sqrt((d**2).sum(-1))
     np.fill_diagonal(r, np.inf)
-    return r.min()
+    return r.min(axis=1)
 
 
 def test_closest_pair_matches_brute_force_across_the_periodic_boundary():
@@ -32,9 +32,9 @@ def test_closest_pair_matches_brute_force_across_the_periodic_boundary():
     period = system.periods[0]
     system.pos[1, :] = system.pos[0] + [period - 0.1 * system.dx, 0.0]
     system.update_neighbours()
-    expected = _brute_force_closest(system.pos, system.n_fluid, system.periods)
-    assert expected == pytest.approx(0.1 * system.dx, rel=1e-6)
-    assert system.closest_fluid_pair() == pytest.approx(expected, rel=1e-12)
+    expected = _brute_force_nearest(system.pos, system.n_fluid, system.periods)
+    assert expected.min() == pytest.approx(0.1 * system.dx, rel=1e-6)
+    np.testing.assert_allclose(system.nearest_fluid_distances(), expected, rtol=1e-12)
 
 
 def test_first_output_below_the_spacing_is_the_clumping_time():
