@@ -466,13 +466,14 @@ def _clumping(records: list[dict], spacing: float) -> tuple[float, float]:
     ``spacing`` x dx, NaN if none; the smallest closest-pair spacing over the outputs / dx).
 
     A clump is not a divergence: the run goes on, and the file and the stability map say
-    when it formed. Measured: the runs of config/extended.yaml keep the closest pair at
-    0.69 dx or more (relaxed random starts 0.69 dx, the vortex 0.71 dx, lattices 0.87-1 dx),
-    the open channel 0.65 dx or more between its planes except at its inlet corners at Re 10
-    (0.45-0.6 dx at moments, where the plug meets the no-slip wall). Clumps: a random start
-    without relaxation, 0.01 dx; the pipe at Re 100, 20 across, cubic, 0.05 dx by t = 0.05 s;
-    the same, 10 across, quintic, from 0.85 dx to 0.37 dx at t = 0.7 s (the pairing
-    instability), where its error jumps from 0.2 % to 10 %."""
+    when it formed. Measured (config/extended.yaml and config/convergence.yaml): the flows
+    without open ends keep the closest pair at 0.69 dx or more (relaxed random starts 0.69 dx,
+    the vortex 0.71 dx, lattices 0.87-1 dx). Clumps: a random start without relaxation,
+    0.01 dx; the pipe at Re 100, 20 across, cubic, 0.05 dx by t = 0.05 s; the same, 10
+    across, quintic, from 0.85 dx to 0.37 dx at t = 0.7 s (the pairing instability), where
+    its error jumps from 0.2 % to 10 %; a plug inflow at Re 10 and 50, at the inlet corners
+    where it meets the no-slip wall, at moments (20 across, channel: 0.13 and 0.42 dx; 10
+    across 0.45 dx at Re 10; the pipe at Re 10, 12 across, 0.54 dx)."""
     closest = np.array([r["closest_pair_spacing"] for r in records], dtype=float)
     below = np.flatnonzero(closest < spacing)
     first = float(records[below[0]]["time"]) if below.size else math.nan
