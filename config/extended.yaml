@@ -198,7 +198,7 @@ studies:
     case_notebooks: false
     study_notebook: false
   extremes_pipe_re100:
-    description: "Stability: the periodic 3D pipe at Re 100 (v0 = 0.1), 10 across, shortest segment, to t = 1 s: do its sliding rows keep their lattice? (the pairing instability: README, 'Where the lattice gives way')"
+    description: "Stability: the periodic 3D pipe at Re 100 (v0 = 0.1), 10 across, shortest segment, to t = 0.8 s: do its sliding rows keep their lattice? (the pairing instability: README, 'Where the lattice gives way')"
     analysis: stability
     grid:
       kernel: [gaussian, quadratic, cubic, quintic, wendland]
@@ -207,7 +207,7 @@ studies:
       scene: pipe
       particles_across: 10
       length_ratio: 0
-      t_end: 1.0
+      t_end: 0.8  # every clump of the measured kernels forms by 0.75 s; keeps the run <= 15 min
       output_interval: 0.05
     case_notebooks: false
     study_notebook: false
