@@ -153,7 +153,8 @@ def stability_map(table: pd.DataFrame, kernel: str, scene: str | None = None):
     if scene is not None and "scene" in rows:
         rows = rows[rows["scene"] == scene]
     axes = list(dict.fromkeys(rows["axis"]))
-    width = max(len(set(rows[rows["axis"] == a]["value_text"])) for a in axes) if axes else 1
+    # at least four cells wide: the title of a one-value map (the pipe's) would be cropped
+    width = max([len(set(rows[rows["axis"] == a]["value_text"])) for a in axes] + [4])
     fig, ax = plt.subplots(figsize=(1.3 * width + 2.5, 0.6 * len(axes) + 1.4))
     for i, axis in enumerate(axes):
         part = rows[rows["axis"] == axis]
