@@ -12,9 +12,25 @@
 # across) and 50 (3D) and its Hagen-Poiseuille flow at 20 across (5 D: 285 s and 423 s
 # on one core),
 # 10 flow-through times of both inlets (the ends' long-run health), the planar channel
-# against the round pipe (the thesis's grid at 17 and 29 particles across) and the
-# thesis's fixed h at 2500 particles.
+# against the round pipe (the thesis's grid at 17 and 29 particles across), the
+# thesis's fixed h at 2500 particles and the stability of the periodic pipe at Re 100 per
+# kernel (its lattice; about 1200 s summed on one core: it would take the extended run
+# past 15 minutes).
 studies:
+  extremes_pipe_re100:
+    description: "Stability: the periodic 3D pipe at Re 100 (v0 = 0.1), 10 across, shortest segment, to t = 0.8 s: do its sliding rows keep their lattice? (the pairing instability: README, 'Where the lattice gives way')"
+    analysis: stability
+    grid:
+      kernel: [gaussian, quadratic, cubic, quintic, wendland]
+      v0: [0.1]
+    fixed:
+      scene: pipe
+      particles_across: 10
+      length_ratio: 0
+      t_end: 0.8  # every clump of the measured kernels forms by 0.75 s
+      output_interval: 0.05
+    case_notebooks: false
+    study_notebook: false
   open_hagen_poiseuille:
     description: "Open channel, pressure-driven: two pressure drops x 10/20 across, 5 D long, from rest to nu t / D^2 = 1"
     grid:

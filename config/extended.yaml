@@ -197,20 +197,6 @@ studies:
       jitter: 0.2
     case_notebooks: false
     study_notebook: false
-  extremes_pipe_re100:
-    description: "Stability: the periodic 3D pipe at Re 100 (v0 = 0.1), 10 across, shortest segment, to t = 0.8 s: do its sliding rows keep their lattice? (the pairing instability: README, 'Where the lattice gives way')"
-    analysis: stability
-    grid:
-      kernel: [gaussian, quadratic, cubic, quintic, wendland]
-      v0: [0.1]
-    fixed:
-      scene: pipe
-      particles_across: 10
-      length_ratio: 0
-      t_end: 0.8  # every clump of the measured kernels forms by 0.75 s; keeps the run <= 15 min
-      output_interval: 0.05
-    case_notebooks: false
-    study_notebook: false
   extremes_shifting:
     description: "Stability: particle shifting (none / on / auto) on the random layout (relaxed before t = 0)"
     analysis: stability

@@ -277,8 +277,8 @@ def test_convergence_overlay_only_adds_cases_to_the_extended_config():
     --configfile's): the merged config is valid, every extended case stays a case with the
     same parameters (so only the added cases run), and what was left out of the extended
     run comes back: the 20-across development, the open pipe's development (Re 10 and 50)
-    and its Hagen-Poiseuille flow at 20 across, the long runs and the channel against the
-    pipe."""
+    and its Hagen-Poiseuille flow at 20 across, the long runs, the channel against the
+    pipe and the periodic pipe's stability at Re 100."""
     import copy
 
     import yaml
@@ -301,7 +301,8 @@ def test_convergence_overlay_only_adds_cases_to_the_extended_config():
         "open_hagen_poiseuille", "pulsatile_pipe_a10_20",
         "open_entrance_re10", "open_entrance_re50", "open_entrance_re100", "lean_fixed_h",
         "open_pipe_entrance_re10", "open_pipe_entrance_re50", "open_health_pressure",
-        "open_health_plug", "channel_pipe", "open_pipe_hagen_poiseuille_20"}
+        "open_health_plug", "channel_pipe", "open_pipe_hagen_poiseuille_20",
+        "extremes_pipe_re100"}
     for name in ("open_entrance_re10", "open_entrance_re50", "open_entrance_re100"):
         assert sorted(c["particles_across"] for c in merged_cases[name].values()) == [10, 20]
         assert [c["particles_across"] for c in extended_cases[name].values()] == [10]
