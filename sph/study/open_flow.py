@@ -206,8 +206,7 @@ def hagen_poiseuille(table: pd.DataFrame) -> pd.DataFrame:
     columns = ["scene", "particles_across", "pressure_drop", "flow_rate", "flow_rate_hp",
                "flow_rate_error", "flow_rate_spread", "pressure_line_error", "steady_error_l2",
                "start_up_error",
-               "pressure_at_inlet_error", "pressure_at_outlet_error", "closest_pair_spacing_min",
-               "clumping_time"]
+               "pressure_at_inlet_error", "pressure_at_outlet_error"]
     rows = table[(table.get("inlet") == "pressure") & (table.status == "completed")]
     return rows[[c for c in columns if c in rows]].sort_values(["scene", "pressure_drop", "particles_across"])
 
