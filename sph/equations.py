@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
+import numpy as np
 from numba import njit, prange
 
 from .kernels import QUINTIC_BRANCH_FREE, shape, shape_derivative
@@ -44,7 +45,10 @@ from .kernels import QUINTIC_BRANCH_FREE, shape, shape_derivative
 # numba compiled in-process and the same loop loaded from its cache gave results that
 # differed at round-off (1e-22 in the accelerations of a thesis case), so the first run
 # on a machine was not bit-identical to later ones (tests/test_reproducibility.py); the
-# bench showed no cost within its noise.
+# bench showed no cost within its noise. "contract" (fused multiply-adds) keeps the bits the
+# same on every CPU that has FMA: the loops compiled for haswell (AVX2), skylake-avx512 and
+# znver5 gave bit-identical trajectories on one machine; only a CPU without FMA (numba's
+# "generic" target) differs, at round-off, as glibc's libm does there too.
 PAIR_MATH = {"nsz", "arcp", "contract"}
 
 
@@ -138,6 +142,16 @@ def density_from_pressure(p, rho0, c0, gamma, tait):
         base = 1.0 + p * gamma / (rho0 * c0 * c0)
         return rho0 * max(base, 1e-12) ** (1.0 / gamma)
     return rho0 + p / (c0 * c0)
+
+
+@njit(cache=True)
+def densities_from_pressures(pressures, rho0, c0, gamma, tait):
+    """density_from_pressure over an array, with the loops' own pow (numpy's array power
+    takes a SIMD path chosen by the CPU, and its last bit differs between them)."""
+    rho = np.empty_like(pressures)
+    for a in range(len(pressures)):
+        rho[a] = density_from_pressure(pressures[a], rho0, c0, gamma, tait)
+    return rho
 
 
 # ---- what the loops take: a few named bundles (numba compiles one loop per bundle type) ----

@@ -49,10 +49,8 @@ LAG = 0.5
 
 def densities(pressure, rho0, c0, gamma, tait):
     """equations.density_from_pressure over an array."""
-    pressure = np.asarray(pressure, dtype=float)
-    if tait:
-        return rho0 * np.maximum(1.0 + pressure * gamma / (rho0 * c0 * c0), 1e-12) ** (1.0 / gamma)
-    return rho0 + pressure / (c0 * c0)
+    return equations.densities_from_pressures(np.ascontiguousarray(pressure, dtype=float),
+                                              rho0, c0, gamma, bool(tait))
 
 
 @dataclass

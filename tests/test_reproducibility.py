@@ -57,3 +57,48 @@ def test_the_compile_clock_counts_numba_compilation_and_nothing_else():
         assert fresh(4) == 9
         time.sleep(0.01)
     assert clock.seconds == compiled
+
+
+OPEN_CASES = """
+import sys
+import numpy as np
+import sph
+arrays = []
+for case in (dict(scene="open_channel", inlet="plug", v0=0.015, particles_across=8,
+                  length_ratio=3.0, t_end=0.1, output_interval=0.05),
+             dict(scene="open_pipe", particles_across=6, length_ratio=5.0, t_end=0.02,
+                  output_interval=0.01)):
+    ds = sph.run(case)
+    arrays += [ds.position_x.values.ravel(), ds.velocity_x.values.ravel(), ds.density.values.ravel()]
+np.save(sys.argv[1], np.concatenate(arrays))
+"""
+
+
+def _dispatched_simd():
+    """numpy's SIMD targets above its build's baseline that this CPU runs (numpy picks the
+    widest for exp, power, ...: their last bits differ between targets)."""
+    from numpy._core._multiarray_umath import __cpu_baseline__, __cpu_dispatch__, __cpu_features__
+
+    return [name for name in __cpu_dispatch__
+            if __cpu_features__.get(name) and name not in __cpu_baseline__]
+
+
+def test_the_open_ends_give_the_same_bits_whichever_simd_numpy_dispatches(tmp_path):
+    """The buffers' densities from pressures went through numpy's array power, whose
+    AVX-512 path differs from the AVX2 one in the last bit: the open ducts' trajectories
+    depended on the CPU (measured: positions 2e-12 m apart after 630 steps of the plug
+    channel). Disabling numpy's dispatched targets emulates an older CPU on this one."""
+    simd = _dispatched_simd()
+    if not simd:
+        import pytest
+        pytest.skip("numpy dispatches no SIMD target above its baseline on this CPU")
+    env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin", "HOME": str(tmp_path)}
+    results = []
+    for disabled in ("", " ".join(simd)):
+        out = tmp_path / f"open-{len(results)}.npy"
+        subprocess.run([sys.executable, "-c", OPEN_CASES, str(out)], check=True,
+                       env=dict(env, NPY_DISABLE_CPU_FEATURES=disabled), cwd=ROOT,
+                       timeout=600, capture_output=True)
+        results.append(np.load(out))
+    assert np.array_equal(results[0], results[1], equal_nan=True), \
+        np.nanmax(np.abs(results[0] - results[1]))
