@@ -160,10 +160,35 @@ def to_dataset(records, snapshots, scene, params, derived) -> xr.Dataset:
         + [f"{n}: {u}" for n, u in scene.attribute_units.items()])
     ds.attrs.update(
         Conventions="CF-1.8", title=f"SPH {params['scene']} case, kernel {params['kernel']}",
-        sph_version=__version__, source="sph (weakly compressible SPH)",
+        sph_version=__version__, source="sph (weakly compressible SPH)", **platform_provenance(),
         history=f"{datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds')}"
                 f" created by sph {__version__}")
     return ds
+
+
+def platform_provenance() -> dict[str, str]:
+    """What the bits depend on besides the config: package versions, the CPU numba
+    compiled the loops for and the SIMD targets numpy dispatches to (README, "Same numbers
+    on another machine")."""
+    import platform
+
+    import llvmlite
+    import numba
+    import numpy as np
+    from llvmlite import binding
+
+    try:
+        from numpy._core._multiarray_umath import (__cpu_baseline__, __cpu_dispatch__,
+                                                   __cpu_features__)
+        simd = [name for name in __cpu_dispatch__ if __cpu_features__.get(name)]
+        numpy_simd = " ".join(list(__cpu_baseline__) + simd)
+    except ImportError:  # numpy's private module moved: the versions still say enough
+        numpy_simd = "unknown"
+    return dict(
+        software_versions=f"python {platform.python_version()}, numpy {np.__version__}, "
+                          f"numba {numba.__version__}, llvmlite {llvmlite.__version__}",
+        compiled_for_cpu=numba.config.CPU_NAME or binding.get_host_cpu_name(),
+        numpy_simd=numpy_simd, machine=platform.machine())
 
 
 #: kernel file systems: nothing written there is a file, and as root some even take a

@@ -102,3 +102,18 @@ def test_the_open_ends_give_the_same_bits_whichever_simd_numpy_dispatches(tmp_pa
         results.append(np.load(out))
     assert np.array_equal(results[0], results[1], equal_nan=True), \
         np.nanmax(np.abs(results[0] - results[1]))
+
+
+def test_a_case_file_says_what_its_bits_depend_on_besides_the_config():
+    import llvmlite
+    import numba
+
+    import sph
+
+    ds = sph.run(dict(particles=100, t_end=0.01, output_interval=0.01, length_ratio=3))
+    assert f"numba {numba.__version__}" in ds.attrs["software_versions"]
+    assert f"llvmlite {llvmlite.__version__}" in ds.attrs["software_versions"]
+    assert f"numpy {np.__version__}" in ds.attrs["software_versions"]
+    assert ds.attrs["compiled_for_cpu"] == (numba.config.CPU_NAME
+                                            or llvmlite.binding.get_host_cpu_name())
+    assert ds.attrs["numpy_simd"] and ds.attrs["machine"]

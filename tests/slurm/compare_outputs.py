@@ -20,9 +20,10 @@ import xarray as xr
 #: attributes, variables and table columns that legitimately differ between two runs of
 #: the same case (how long it took, numba's compilation included, when, where: a Slurm job
 #: sees the cores of its allocation, so cpu_cores_available, threads_used and a threads
-#: warning differ)
+#: warning differ, and the nodes' CPUs may differ: the same bits are then the check)
 VOLATILE = {"wall_seconds", "compile_seconds", "relaxation_seconds", "history",
-            "date_created", "hostname", "cpu_cores_available", "threads_used", "warnings"}
+            "date_created", "hostname", "cpu_cores_available", "threads_used", "warnings",
+            "compiled_for_cpu", "numpy_simd", "machine"}
 
 
 def _equal(a: xr.DataArray, b: xr.DataArray) -> bool:
