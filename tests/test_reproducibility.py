@@ -117,3 +117,25 @@ def test_a_case_file_says_what_its_bits_depend_on_besides_the_config():
     assert ds.attrs["compiled_for_cpu"] == (numba.config.CPU_NAME
                                             or llvmlite.binding.get_host_cpu_name())
     assert ds.attrs["numpy_simd"] and ds.attrs["machine"]
+
+
+def test_the_thread_count_changes_no_bit():
+    """Every parallel loop writes per particle in a fixed neighbour order, and the means
+    are numpy's, outside the loops: a disordered walled start (relaxation,
+    shifting, continuity density and its mean) and an open duct give the same bits on one
+    thread and on two."""
+    import numba
+    import pytest
+
+    import sph
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one CPU: numba runs one thread")
+    for case in (dict(particles_across=16, length_ratio=0, v0=0.1, t_end=0.02,
+                      output_interval=0.01, layout="random"),
+                 dict(scene="open_channel", inlet="plug", v0=0.015, particles_across=8,
+                      length_ratio=3.0, t_end=0.1, output_interval=0.05)):
+        runs = [sph.run(dict(case, threads=threads)) for threads in (1, 2)]
+        assert runs[1].attrs["threads_used"] == 2
+        for name in ("position_x", "velocity_x", "density", "error_l2"):
+            np.testing.assert_array_equal(runs[0][name].values, runs[1][name].values, err_msg=name)
