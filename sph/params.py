@@ -161,8 +161,8 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        0.0, 1e6,
        exclusive_minimum=True),
     _P("density_method", "auto", "-", str, "density from kernel summation or the continuity "
-       "equation; auto = continuity for disordered particles or an initial pressure field, "
-       "summation otherwise (sph.scheme)",
+       "equation; auto = continuity for disordered or shifted particles or an initial pressure "
+       "field, summation otherwise (sph.scheme)",
        choices=("auto", "summation", "continuity")),
     _P("eta2", 1e-4, "-", float, "Morris viscosity regularisation eta^2 / h^2", 0.0, 1.0,
        exclusive_minimum=True),

@@ -19,8 +19,11 @@ of the same case run to t2.
   relaxation before t = 0: for a disordered start;
 * density: the continuity equation, with delta-SPH diffusion, for disordered particles
   (their kernel sum carries the disorder as pressure noise, rho c0^2 dC, which nothing
-  damps at a high cell Reynolds number c0 h / nu) and where the scene starts from a
-  pressure field (the kernel sum of the positions cannot hold it); summation else;
+  damps at a high cell Reynolds number c0 h / nu), for shifted particles (the shift moves
+  volume: their kernel sum turns each move into pressure; measured, shifting on a lattice,
+  10 across, Re 10, error_l2 at t = 0.1 s with summation / continuity: channel 18.8 /
+  0.39 %, pipe 7.8 / 0.53 %) and where the scene starts from a pressure field (the kernel
+  sum of the positions cannot hold it); summation else;
 * walls: rows slide along them in every walled flow, so a walled flow gets the tensor
   form of the Laplacian correction (2D) and the kernel's background pressure;
 * the viscous smoothing correction L_h - c L_h^2 (fluid pairs only, faded out within a
@@ -93,16 +96,16 @@ def resolve(p: dict, g: dict, kernel: kernels.Kernel, dt: float) -> dict:
     def chosen(name, rule):
         return p[name] == "on" or (p[name] == "auto" and rule)
 
+    shifting = chosen("shifting", disorder)
     density_method = p["density_method"]
     if density_method == "auto":
-        density_method = ("continuity" if disorder or g.get("initial_pressure")
+        density_method = ("continuity" if shifting or disorder or g.get("initial_pressure")
                           else "summation")
     continuity = density_method == "continuity"
     delta = p["density_diffusion"]
     if delta is None:
         delta = 0.1 if continuity else 0.0
     antuono = p["density_diffusion_form"] == "antuono"
-    shifting = chosen("shifting", disorder)
     diffusivity = 0.0
     coefficient = p["shifting_coefficient"]
     if coefficient is None:

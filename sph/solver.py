@@ -59,7 +59,8 @@ def plan(params: dict) -> dict:
     info["pair_passes_per_step"] = budget.passes_per_step(info)
     info["memory_bytes"] = budget.memory_bytes(info)
     info["estimated_cpu_hours"] = budget.cpu_hours(info)
-    info.update(_warnings(p, v_ref / c0))
+    info.update(_warnings(p, v_ref / c0, shifted_summation=info["shifting_on"]
+                          and info["density_method"] == "summation"))
     return info
 
 
@@ -158,9 +159,10 @@ def _step_count(params: dict) -> float:
 MACH_LIMIT = 0.3
 
 
-def _warnings(p: dict, mach: float) -> dict:
+def _warnings(p: dict, mach: float, shifted_summation: bool = False) -> dict:
     """What runs but perhaps not as meant: threads beyond this process's cores, a Mach
-    number above MACH_LIMIT. run() warns of them and records them."""
+    number above MACH_LIMIT, shifting with a summation density (sph.scheme). run() warns of
+    them and records them."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     found = []
     if p["threads"] > cores:
@@ -172,6 +174,11 @@ def _warnings(p: dict, mach: float) -> dict:
                      f"> {MACH_LIMIT}: the flow is not weakly compressible (density "
                      f"deviations ~ Ma^2 = {mach**2:.2g}); sound_speed_factor >= "
                      f"{1 / MACH_LIMIT:.3g} keeps it below")
+    if shifted_summation:
+        found.append("shifting with density_method = summation: the kernel sum turns each "
+                     "shift into pressure (errors of several percent measured on a lattice "
+                     "channel and pipe; sph.scheme); density_method = continuity (or auto) "
+                     "is the shift's")
     return dict(mach_number=mach, cpu_cores_available=cores, warnings=found)
 
 

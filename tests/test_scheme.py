@@ -173,3 +173,22 @@ def test_no_choice_of_the_scheme_depends_on_the_run_length():
                  for t, k in ((0.6, 60), (0.8, 4), (100.0, 1))]
         for key in keys:
             assert len({repr(plan[key]) for plan in plans}) == 1, (case, key)
+
+
+@pytest.mark.parametrize("scene", ["poiseuille", "pipe"])
+def test_a_shifted_lattice_takes_the_continuity_density(scene):
+    """shifting = on on a lattice (a combination no auto rule makes) once ran with the
+    summation density, whose kernel sum turns each shift into pressure: error_l2 18.8 % in
+    the channel and 7.8 % in the pipe at Re 10, 10 across, t = 0.1 s. With the continuity
+    density the shifted run stays accurate (measured 0.39 % and 0.53 %; 1 % is the
+    stability map's accuracy bound); forcing summation is still allowed, and warned of."""
+    case = dict(scene=scene, particles_across=10, length_ratio=0, v0=0.01, t_end=0.1,
+                output_interval=0.05, shifting="on")
+    info = solver.plan(case)
+    assert info["shifting_on"] and info["density_method"] == "continuity"
+    assert not info["warnings"]
+    ds = sph.run(case)
+    assert ds.attrs["density_method"] == "continuity"
+    assert float(ds.error_l2.values[-1]) < 0.01
+    forced = solver.plan(dict(case, density_method="summation"))
+    assert any("shifting with density_method = summation" in w for w in forced["warnings"])

@@ -317,16 +317,16 @@ properties:
                 uniqueItems: true
                 items:
                   description: density from kernel summation or the continuity equation; auto = continuity
-                    for disordered particles or an initial pressure field, summation otherwise (sph.scheme)
-                    [-]
+                    for disordered or shifted particles or an initial pressure field, summation otherwise
+                    (sph.scheme) [-]
                   type: string
                   enum:
                   - auto
                   - summation
                   - continuity
                 description: 'values to sweep: density from kernel summation or the continuity equation;
-                  auto = continuity for disordered particles or an initial pressure field, summation otherwise
-                  (sph.scheme) [-]'
+                  auto = continuity for disordered or shifted particles or an initial pressure field,
+                  summation otherwise (sph.scheme) [-]'
               eta2:
                 type: array
                 minItems: 1
@@ -908,8 +908,8 @@ properties:
                 maximum: 1000000.0
               density_method:
                 description: density from kernel summation or the continuity equation; auto = continuity
-                  for disordered particles or an initial pressure field, summation otherwise (sph.scheme)
-                  [-]
+                  for disordered or shifted particles or an initial pressure field, summation otherwise
+                  (sph.scheme) [-]
                 type: string
                 enum:
                 - auto
