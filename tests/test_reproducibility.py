@@ -77,10 +77,12 @@ np.save(sys.argv[1], np.concatenate(arrays))
 def _dispatched_simd():
     """numpy's SIMD targets above its build's baseline that this CPU runs (numpy picks the
     widest for exp, power, ...: their last bits differ between targets)."""
-    from numpy._core._multiarray_umath import __cpu_baseline__, __cpu_dispatch__, __cpu_features__
-
-    return [name for name in __cpu_dispatch__
-            if __cpu_features__.get(name) and name not in __cpu_baseline__]
+    try:
+        from numpy._core import _multiarray_umath as umath
+    except ImportError:  # numpy 1.x
+        from numpy.core import _multiarray_umath as umath
+    return [name for name in umath.__cpu_dispatch__
+            if umath.__cpu_features__.get(name) and name not in umath.__cpu_baseline__]
 
 
 def test_the_open_ends_give_the_same_bits_whichever_simd_numpy_dispatches(tmp_path):
