@@ -59,13 +59,14 @@ def test_the_compile_clock_counts_numba_compilation_and_nothing_else():
     assert clock.seconds == compiled
 
 
-OPEN_CASES = """
+PLUG_CHANNEL = dict(scene="open_channel", inlet="plug", v0=0.015, particles_across=8,
+                    length_ratio=3.0, t_end=0.1, output_interval=0.05)
+OPEN_CASES = f"""
 import sys
 import numpy as np
 import sph
 arrays = []
-for case in (dict(scene="open_channel", inlet="plug", v0=0.015, particles_across=8,
-                  length_ratio=3.0, t_end=0.1, output_interval=0.05),
+for case in ({PLUG_CHANNEL!r},
              dict(scene="open_pipe", particles_across=6, length_ratio=5.0, t_end=0.02,
                   output_interval=0.01)):
     ds = sph.run(case)
@@ -134,9 +135,7 @@ def test_the_thread_count_changes_no_bit():
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("one CPU: numba runs one thread")
     for case in (dict(particles_across=16, length_ratio=0, v0=0.1, t_end=0.02,
-                      output_interval=0.01, layout="random"),
-                 dict(scene="open_channel", inlet="plug", v0=0.015, particles_across=8,
-                      length_ratio=3.0, t_end=0.1, output_interval=0.05)):
+                      output_interval=0.01, layout="random"), PLUG_CHANNEL):
         runs = [sph.run(dict(case, threads=threads)) for threads in (1, 2)]
         assert runs[1].attrs["threads_used"] == 2
         for name in ("position_x", "velocity_x", "density", "error_l2"):
