@@ -105,6 +105,9 @@ class System:
     corrected: bool  # Laplacian correction of the viscous term
     shift_diffusivity: float = 0.0  # K of the shift velocity -K grad C, m^2/s (0 = no shifting)
     shift_heun: bool = False  # Heun's rule for the shift (shift_particles), else forward Euler
+    # the explicit stable step at the kernel's default dt_factors (a function of the physics
+    # and the resolution), to which the shift's limits per step refer (shift_rates)
+    shift_reference_step: float = 0.0
     delta: float = 0.0  # density diffusion coefficient (continuity density; 0 = off)
     dx: float = 0.0  # mean particle spacing, m
     antuono: bool = False  # density diffusion with Antuono et al. 2010's gradient term
@@ -290,24 +293,15 @@ class System:
         there). Reusing a_n makes it a two-step scheme, stable for |lambda| dt <= 1 (half
         Heun's limit; the kernels' default dt_factor respect it, sph.kernels).
 
-        Shifting (shift_particles) comes between the drift and the force pass, so that the
-        forces see the shifted state. A continuity density follows the velocity's rule:
+        Shifting (drift_and_shift) comes before the force pass, so that the forces see the
+        shifted state. A continuity density follows the velocity's rule:
         the forces see rho_n + dt D_n, their pass gives D_{n+1}, then
         rho_{n+1} = rho_n + dt (D_n + D_{n+1}) / 2 (one pair pass for both).
 
         A time-dependent driving is set for t_{n+1} before the force pass (drive), so the
         step integrates it by the same trapezoidal rule, second order."""
         n = self.n_fluid
-        shifting = self.shift_diffusivity > 0.0
-        if shifting and self.shift_heun:
-            self.start_shift(dt)
-        moved = equations.kick_drift(self.pos, self.vel, self.vforce, self.acc, n, dt,
-                                     self.periods, self.nlist.reference)
-        if moved >= 0.5 * self.skin:
-            self.update_neighbours()
-        self.steps_taken += 1
-        if shifting:
-            self.shift_particles(dt)
+        self.drift_and_shift(dt, self.acc)
         if not self.summation:
             if self.drho_previous is None:
                 self.drho_previous = self.drho[:n].copy()
@@ -323,18 +317,49 @@ class System:
             equations.equation_of_state(self.particles(), self.eos())
         equations.kick(self.vel, self.acc, n, 0.5 * dt)
 
+    def drift_and_shift(self, dt, acc):
+        """The half kick with ``acc``, the drift and, where the particles shift, the shift
+        (shift_particles). Forward Euler's shift sits at the drift's midpoint, a Strang
+        splitting of drift and shift (half drift, shift by dt, half drift): placed after the
+        whole drift it lags the advection by dt / 2, which made the vortex's trajectory
+        first order in dt (the change per halving of dt_factor shrank 1.66x; 3.86x at the
+        midpoint, 25 across, 50 steps). Heun's rule integrates the shift to second order
+        itself and follows the whole drift."""
+        n = self.n_fluid
+        shifting = self.shift_diffusivity > 0.0
+        heun = shifting and self.shift_heun
+        if heun:
+            self.start_shift(dt)
+        split = shifting and not heun
+        moved = equations.kick_drift(self.pos, self.vel, self.vforce, acc, n, dt,
+                                     self.periods, self.nlist.reference,
+                                     0.5 if split else 1.0)
+        if moved >= 0.5 * self.skin:
+            self.update_neighbours()
+        self.steps_taken += 1
+        if shifting:
+            self.shift_particles(dt)
+        if split:  # the drift's second half, at the shifted particles' corrected velocity
+            moved = equations.drift(self.pos, self.vel, n, 0.5 * dt, self.periods,
+                                    self.nlist.reference)
+            if moved >= 0.5 * self.skin:
+                self.update_neighbours()
+
     def shift_particles(self, dt):
         """delta-plus shifting: the particles move relative to the fluid with the shift
-        velocity dv = -K grad C (sph.regularisation), after the drift and before the force
-        pass, the velocity and a continuity density with them by their Taylor rates
-        (grad u) . dv and (grad rho) . dv; the density's mean then follows
-        keep_continuity_mean. Two time rules (``shift_integrator``):
+        velocity dv = -K grad C (sph.regularisation), before the force pass, the velocity
+        and a continuity density with them by their Taylor rates (grad u) . dv and
+        (grad rho) . dv; the density's mean then follows keep_continuity_mean. Two time
+        rules (``shift_integrator``):
 
-        * forward Euler (the default): one shift by dt dv, dv at the drifted positions, one
-          shift pass a step. First order in dt: at the default diffusivity of a flow
-          without walls (K dt / h^2 = 1.09) it removes the finest disorder in one step;
-        * Heun (heun_shift): second order, a second shift pass a step (+38 % a step on the
-          Taylor-Green bench); the same real stability interval, and stable at that K.
+        * forward Euler (the default): one shift by dt dv, dv at the positions of the
+          drift's midpoint (drift_and_shift), one shift pass a step;
+        * Heun (heun_shift): a second shift pass a step (+38 % a step on the Taylor-Green
+          bench), dv at the step's start and after the whole drift; the same real
+          stability interval.
+
+        The figures below were measured with forward Euler after the whole drift, before
+        it moved to the midpoint:
 
         Measured, Taylor-Green Re 100, t v0/L = 2, L2 / L1 / decay error, forward Euler ->
         Heun at the default step: quintic 50 across 0.158 / 0.119 / 0.196 % -> 0.175 /
@@ -391,12 +416,18 @@ class System:
     def shift_rates(self, dt, sums, dv, du, drho):
         """The shift sums at the current positions into ``sums`` (one shift pass), and the
         shift velocity ``dv`` with its rates ``du``, ``drho`` (regularisation.shift_velocity;
-        none in an open end's buffer)."""
+        none in an open end's buffer). Its limits (a move of at most 0.05 dx, and half the
+        distance to a wall, per step) hold per step of max(dt, shift_reference_step): as
+        speeds they do not grow as dt_factor shrinks, so the capped shift, and with it the
+        trajectory, converges in dt (with the limits per dt, the vortex's shift was capped
+        at the default step only, from step 60 of 200 at 25 across, and the change per
+        halving of dt_factor over 200 steps grew 1.7x instead of shrinking)."""
         regularisation.shift_sums(self.particles(), self.pairs(), self.smoothing(), self.w_dx,
                                   sums)
+        limit_dt = max(dt, self.shift_reference_step)
         regularisation.shift_velocity(self.particles(), self.pairs(), self.walls(),
                                       self.periods, sums, self.shift_diffusivity,
-                                      0.05 * self.dx / dt, dt, dv, du, drho)
+                                      0.05 * self.dx / limit_dt, limit_dt, dv, du, drho)
         if self.open_ends is not None:
             self.open_ends.hold_shift(dv, du, drho)
         self.calls["shift_pass"] += 1

@@ -210,8 +210,8 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        "(null = 4 in a walled flow, 16 without walls; sph.scheme)", 0.0, 1000.0,
        exclusive_minimum=True, nullable=True),
     _P("shift_integrator", "euler", "-", str, "time rule of the shift: euler = one forward-"
-       "Euler shift per step (one shift pass; first order in dt), heun = Heun's rule (two "
-       "shift passes, +38 % a step; second order in dt; sph.integrator)",
+       "Euler shift per step at the drift's midpoint (one shift pass), heun = Heun's rule "
+       "(two shift passes, +38 % a step; sph.integrator)",
        choices=("euler", "heun")),
     _P("density_diffusion", None, "-", float, "delta of the delta-SPH density diffusion (null "
        "= 0.1 with continuity density, 0 with summation)", 0.0, 1.0, nullable=True),

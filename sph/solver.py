@@ -55,6 +55,7 @@ def plan(params: dict) -> dict:
                 estimated_pair_interactions=int(fluid * g["neighbours_estimate"]),
                 viscous_integrator_applied=split["viscous_integrator_applied"],
                 explicit_dt=split["explicit_dt"], accuracy_dt=split["accuracy_dt"],
+                reference_dt=split["reference_dt"],
                 stages_estimate=split["stages_estimate"])
     info["pair_passes_per_step"] = budget.passes_per_step(info)
     info["memory_bytes"] = budget.memory_bytes(info)
@@ -75,13 +76,20 @@ def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple:
     else:
         dt_factor = acoustic_dt_factor = p["dt_factor"]
     smoothing_c = smoothing_coefficient(p, g, kernel)
-    dt_max = stable_time_step(g["h"], c0, g["reference_speed"], force, p["viscosity"],
-                              dt_factor, g["wall_layers"], acoustic_dt_factor,
-                              g.get("shortest_driving_period"), smoothing_c,
-                              kernel.default_dt_factor(g["dim"]))
+    dt_max = _explicit_step(p, g, kernel, c0, force, smoothing_c, dt_factor, acoustic_dt_factor)
     split = _viscous_step(p, g, dt_max, dt_factor, acoustic_dt_factor, c0,
                           kernel.default_dt_factor(g["dim"]), force, smoothing_c)
+    split["reference_dt"] = _explicit_step(p, g, kernel, c0, force, smoothing_c,
+                                           kernel.default_dt_factor(g["dim"]),
+                                           kernel.default_acoustic_dt_factor(g["dim"]))
     return split["dt"], dt_factor, acoustic_dt_factor, c0, split
+
+
+def _explicit_step(p, g, kernel, c0, force, smoothing_c, dt_factor, acoustic_dt_factor):
+    return stable_time_step(g["h"], c0, g["reference_speed"], force, p["viscosity"],
+                            dt_factor, g["wall_layers"], acoustic_dt_factor,
+                            g.get("shortest_driving_period"), smoothing_c,
+                            kernel.default_dt_factor(g["dim"]))
 
 
 def smoothing_coefficient(p: dict, g: dict, kernel: kernels.Kernel) -> float:
@@ -221,6 +229,7 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         pressure_gradient_scale=info["pressure_gradient_scale"],
         shift_diffusivity=info["shift_diffusivity"],
         shift_heun=p["shift_integrator"] == "heun",
+        shift_reference_step=info["reference_dt"],
         delta=info["density_diffusion_delta"],
         dx=scene.sizes["dx"], antuono=info["density_diffusion_antuono"],
         smoothing_c=smoothing_coefficient(p, info, kernel), driving=scene.driving,
@@ -383,7 +392,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
     derived = {key: info[key] for key in (
         "dx", "h", "support_radius", "particles_along", "segment_length", "fluid_particles",
         "wall_particles", "dt", "c0", "reynolds", "dim", "acoustic_dt_factor", "mach_number",
-        "cpu_cores_available", "explicit_dt", "accuracy_dt")}
+        "cpu_cores_available", "explicit_dt", "accuracy_dt", "reference_dt")}
     derived.update(
         steps=step, mean_neighbours=interactions / system.n_fluid,
         pair_interactions_per_step=interactions, reference_speed=scene.reference_speed,
@@ -396,7 +405,8 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         no_exact_reason=scene.no_exact_reason,
         # what the auto settings resolved to (the parameters keep their own names)
         **relaxed, shifting_applied="delta-plus (Sun et al. 2017) with Taylor correction, "
-        + ("Heun's rule" if p["shift_integrator"] == "heun" else "forward Euler")
+        + ("Heun's rule" if p["shift_integrator"] == "heun"
+           else "forward Euler at the drift's midpoint")
         if info["shifting_on"] else "none",
         density_diffusion_applied=info["density_diffusion_delta"],
         shift_diffusivity=info["shift_diffusivity"],

@@ -760,7 +760,7 @@ class SplitSystem(System):
         force of their configuration held (so a steady state, where V(v) = 0, is kept
         exactly, whatever dt), the drift moves the particles at the half-step velocity
         (and a continuity density by the trapezoid of its rate at both ends, at that
-        velocity); shifting between the drift and the force pass, as in System.step.
+        velocity); shifting as in System.step (System.drift_and_shift).
         A time-dependent driving: each kick holds its body force's mean over the kick
         (kick_force); the force pass sees the driving of t_{n+1} (set before it)."""
         n = self.n_fluid
@@ -769,15 +769,7 @@ class SplitSystem(System):
         if not self.summation:  # D(x_n, v_{n+1/2})
             self._pressure_pass(assemble=False, hand_on=False)
             self.drho_previous = self.drho[:n].copy()
-        if self.shift_diffusivity > 0.0 and self.shift_heun:
-            self.start_shift(dt)
-        moved = equations.kick_drift(self.pos, self.vel, self.vforce, self._still, n, dt,
-                                     self.periods, self.nlist.reference)
-        if moved >= 0.5 * self.skin:
-            self.update_neighbours()
-        self.steps_taken += 1
-        if self.shift_diffusivity > 0.0:
-            self.shift_particles(dt)
+        self.drift_and_shift(dt, self._still)
         if not self.summation:
             rho_n = self.rho[:n].copy()
             self.rho[:n] += dt * self.drho_previous

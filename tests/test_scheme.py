@@ -84,9 +84,10 @@ def velocity_change_ratio(case, steps):
     (dict(particles_across=16, length_ratio=0, v0=1e-3, viscous_integrator="explicit"), 150),  # Re 1
     (dict(particles_across=16, length_ratio=0, v0=0.1), 1500),  # Re 100: sound-speed step
     (dict(COUETTE_RE100, particles_across=16), 1500),
-    # the vortex with its remedies (continuity density, delta-SPH, smoothing correction)
-    # but the shift, whose one explicit step per dt is first order (see the next test)
-    (dict(VORTEX_RE100, particles_across=25, shifting="none"), 50),
+    # the vortex with its default remedies: continuity density, delta-SPH, smoothing
+    # correction and the shift at the drift's midpoint (3.86 measured; 1.66 with the shift
+    # after the whole drift: sph.integrator.System.drift_and_shift)
+    (dict(VORTEX_RE100, particles_across=25), 50),
     (dict(scene="pipe", particles_across=8, length_ratio=0, v0=0.01,
           viscous_integrator="explicit"), 150),  # Re 10
 ], ids=["channel Re 1", "channel Re 100", "Couette Re 100", "vortex Re 100", "pipe Re 10"])
@@ -99,7 +100,8 @@ def test_time_integration_is_second_order_where_particles_move(case, steps):
 def test_the_vortex_shift_by_heuns_rule_is_second_order_in_dt():
     """shift_integrator = heun integrates the shift velocity by Heun's rule, the velocity
     and density with it (sph.integrator.System.heun_shift): the vortex with every remedy on,
-    the shift included, is second order in dt (4.05 measured; forward Euler 1.66 below)."""
+    the shift included, is second order in dt (4.05 measured; forward Euler at the
+    drift's midpoint 3.86, above)."""
     assert velocity_change_ratio(dict(VORTEX_RE100, particles_across=25,
                                       shift_integrator="heun"), 50) > 3.4
 
@@ -108,7 +110,7 @@ def test_a_walled_shifted_flow_with_heuns_shift_starts_second_order_in_dt():
     """The walled channel at Re 100 from a random layout (continuity density, whose mean
     follows the kernel sums with the offset of t = 0: System.start_kernel_sum_offset):
     4.32 measured over 300 steps (2.2 with the offset of the first shift, which depends on
-    the step; forward Euler 2.21)."""
+    the step; forward Euler 2.21 after the whole drift, 2.44 at its midpoint)."""
     case = dict(particles_across=16, length_ratio=0, v0=0.1, layout="random",
                 shift_integrator="heun")
     assert velocity_change_ratio(case, 300) > 3.4
@@ -119,7 +121,7 @@ def test_heuns_shift_takes_a_second_shift_pass_and_leaves_an_unshifted_run_alone
     heun = sph.run(dict(VORTEX_RE100, t_end=20.0, output_interval=10.0,
                         shift_integrator="heun"))
     assert heun.attrs["shifting_applied"].endswith("Heun's rule")
-    assert euler.attrs["shifting_applied"].endswith("forward Euler")
+    assert euler.attrs["shifting_applied"].endswith("forward Euler at the drift's midpoint")
     assert not np.array_equal(euler.velocity_x.values[-1], heun.velocity_x.values[-1])
     assert euler.attrs["shift_passes"] == euler.attrs["steps"] > 0
     assert heun.attrs["shift_passes"] == 2 * heun.attrs["steps"]
@@ -130,22 +132,29 @@ def test_heuns_shift_takes_a_second_shift_pass_and_leaves_an_unshifted_run_alone
         np.testing.assert_array_equal(lattice[0][name].values, lattice[1][name].values)
 
 
-def test_the_vortex_shift_is_first_order_in_dt_but_far_below_the_spatial_error():
-    """The default vortex's shift (one forward-Euler step of K dt per step, strong enough to
-    remove the finest disorder in one step: sph.integrator.System.shift_particles) makes its
-    trajectory first order in dt (ratio 1.66 measured, 25 across, t v0/L = 0.09); the
-    change per halving stays below a fifth of the error itself."""
-    case = dict(VORTEX_RE100, particles_across=25)
-    ratio = velocity_change_ratio(case, 50)
-    assert 1.4 < ratio < 2.5
-    plan = solver.plan(dict(case, t_end=1.0, output_interval=1.0))
-    t_end = 50 * solver.plan(dict(case, t_end=1.0, output_interval=1.0,
-                                  dt_factor=plan["dt_factor"]))["dt"]
-    runs = [sph.run(dict(case, dt_factor=plan["dt_factor"] / k, t_end=t_end,
-                         output_interval=t_end)) for k in (1, 2)]
-    change = np.linalg.norm(runs[0].velocity_x.values[-1] - runs[1].velocity_x.values[-1])
-    assert change < 0.2 * np.linalg.norm(runs[1].velocity_x.values[-1]) * float(
-        runs[1].error_l2.values[-1])
+def test_the_shift_limits_are_speeds_that_do_not_grow_as_the_step_shrinks():
+    """The shift's cap (0.05 dx a step) and its wall limit hold per step of the case's
+    reference step (the explicit step at the kernel's default dt_factor), so a shift that
+    reaches them is the same velocity at dt and at dt / 2 (per dt, the cap would double at
+    dt / 2: the capped vortex's change per halving of dt_factor over 100 steps then grew
+    instead of shrinking). A diffusivity 100x the default puts most particles at the cap."""
+    info = solver.plan(dict(VORTEX_RE100, t_end=1.0, output_interval=1.0))
+    system, _ = solver.build_system(info)
+    solver.start(system)
+    for _ in range(5):
+        system.step(info["dt"])
+    system.shift_diffusivity *= 100
+    velocities = []
+    for dt in (info["dt"], 0.5 * info["dt"]):
+        dv, du, drho = (np.zeros_like(x) for x in (system.shift_velocity, system.shift_du,
+                                                    system.shift_drho))
+        system.shift_rates(dt, system.shift_sums, dv, du, drho)
+        velocities.append(dv)
+    speed = np.linalg.norm(velocities[0], axis=1)
+    cap = 0.05 * system.dx / info["reference_dt"]
+    assert np.mean(speed > 0.999 * cap) > 0.5
+    assert speed.max() <= cap * (1 + 1e-12)
+    np.testing.assert_array_equal(velocities[0], velocities[1])
 
 
 def test_vortex_decay_is_measured_from_the_energy_the_run_starts_with():

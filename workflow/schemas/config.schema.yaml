@@ -549,16 +549,16 @@ properties:
                 minItems: 1
                 uniqueItems: true
                 items:
-                  description: 'time rule of the shift: euler = one forward-Euler shift per step (one
-                    shift pass; first order in dt), heun = Heun''s rule (two shift passes, +38 % a step;
-                    second order in dt; sph.integrator) [-]'
+                  description: 'time rule of the shift: euler = one forward-Euler shift per step at the
+                    drift''s midpoint (one shift pass), heun = Heun''s rule (two shift passes, +38 % a
+                    step; sph.integrator) [-]'
                   type: string
                   enum:
                   - euler
                   - heun
                 description: 'values to sweep: time rule of the shift: euler = one forward-Euler shift
-                  per step (one shift pass; first order in dt), heun = Heun''s rule (two shift passes,
-                  +38 % a step; second order in dt; sph.integrator) [-]'
+                  per step at the drift''s midpoint (one shift pass), heun = Heun''s rule (two shift passes,
+                  +38 % a step; sph.integrator) [-]'
               density_diffusion:
                 type: array
                 minItems: 1
@@ -1028,9 +1028,9 @@ properties:
                 exclusiveMinimum: 0.0
                 maximum: 1000.0
               shift_integrator:
-                description: 'time rule of the shift: euler = one forward-Euler shift per step (one shift
-                  pass; first order in dt), heun = Heun''s rule (two shift passes, +38 % a step; second
-                  order in dt; sph.integrator) [-]'
+                description: 'time rule of the shift: euler = one forward-Euler shift per step at the
+                  drift''s midpoint (one shift pass), heun = Heun''s rule (two shift passes, +38 % a step;
+                  sph.integrator) [-]'
                 type: string
                 enum:
                 - euler
