@@ -177,18 +177,33 @@ def platform_provenance() -> dict[str, str]:
     import numpy as np
     from llvmlite import binding
 
-    try:
-        from numpy._core._multiarray_umath import (__cpu_baseline__, __cpu_dispatch__,
-                                                   __cpu_features__)
-        simd = [name for name in __cpu_dispatch__ if __cpu_features__.get(name)]
-        numpy_simd = " ".join(list(__cpu_baseline__) + simd)
-    except ImportError:  # numpy's private module moved: the versions still say enough
-        numpy_simd = "unknown"
+    targets = numpy_cpu_targets()
+    numpy_simd = " ".join(targets[0] + targets[1]) if targets else "unknown"
     return dict(
         software_versions=f"python {platform.python_version()}, numpy {np.__version__}, "
                           f"numba {numba.__version__}, llvmlite {llvmlite.__version__}",
         compiled_for_cpu=numba.config.CPU_NAME or binding.get_host_cpu_name(),
         numpy_simd=numpy_simd, machine=platform.machine())
+
+
+def numpy_cpu_targets() -> tuple[list[str], list[str]] | None:
+    """(numpy's build baseline, the SIMD targets above it that this CPU runs and numpy
+    dispatches to), from numpy's private tables (numpy._core, numpy.core in 1.x); None
+    where neither has them."""
+    try:
+        from numpy._core import _multiarray_umath as umath
+    except ImportError:
+        try:
+            from numpy.core import _multiarray_umath as umath  # numpy 1.x
+        except ImportError:
+            return None
+    try:
+        baseline = list(umath.__cpu_baseline__)
+        dispatched = [name for name in umath.__cpu_dispatch__
+                      if umath.__cpu_features__.get(name) and name not in baseline]
+    except AttributeError:
+        return None
+    return baseline, dispatched
 
 
 #: kernel file systems: nothing written there is a file, and as root some even take a

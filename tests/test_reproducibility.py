@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sph import io
+
 ROOT = Path(__file__).resolve().parents[1]
 CASE = """
 import sys
@@ -78,12 +80,8 @@ np.save(sys.argv[1], np.concatenate(arrays))
 def _dispatched_simd():
     """numpy's SIMD targets above its build's baseline that this CPU runs (numpy picks the
     widest for exp, power, ...: their last bits differ between targets)."""
-    try:
-        from numpy._core import _multiarray_umath as umath
-    except ImportError:  # numpy 1.x
-        from numpy.core import _multiarray_umath as umath
-    return [name for name in umath.__cpu_dispatch__
-            if umath.__cpu_features__.get(name) and name not in umath.__cpu_baseline__]
+    targets = io.numpy_cpu_targets()
+    return targets[1] if targets else []
 
 
 def test_the_open_ends_give_the_same_bits_whichever_simd_numpy_dispatches(tmp_path):
@@ -119,7 +117,11 @@ def test_a_case_file_says_what_its_bits_depend_on_besides_the_config():
     assert f"numpy {np.__version__}" in ds.attrs["software_versions"]
     assert ds.attrs["compiled_for_cpu"] == (numba.config.CPU_NAME
                                             or llvmlite.binding.get_host_cpu_name())
-    assert ds.attrs["numpy_simd"] and ds.attrs["machine"]
+    assert ds.attrs["machine"]
+    # numpy 1.26 and 2.x both keep their CPU tables where sph.io.numpy_cpu_targets looks
+    # (numpy.core, numpy._core), so every supported numpy names its baseline
+    assert ds.attrs["numpy_simd"] != "unknown"
+    assert ds.attrs["numpy_simd"].split()[:1] == io.numpy_cpu_targets()[0][:1]
 
 
 def test_the_thread_count_changes_no_bit():
