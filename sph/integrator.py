@@ -175,9 +175,9 @@ class System:
         self.shift_velocity = np.zeros((fluid if shifting else 1, dim))
         self.shift_du = np.zeros_like(self.shift_velocity)
         self.shift_drho = np.zeros(len(self.shift_velocity))
-        # Heun's shift: the sums and rates at the step's start (start_shift)
+        # Heun's shift: the sums and rates of its first stage (heun_shift)
         heun = shifting and self.shift_heun
-        self.shift_start = tuple(np.zeros((fluid if heun else 1,) + a.shape[1:])
+        self.shift_first = tuple(np.zeros((fluid if heun else 1,) + a.shape[1:])
                                  for a in (self.shift_sums, self.shift_velocity,
                                            self.shift_du, self.shift_drho))
         # mean continuity density less mean kernel sum at t = 0 (keep_kernel_sum_mean)
@@ -319,27 +319,23 @@ class System:
 
     def drift_and_shift(self, dt, acc):
         """The half kick with ``acc``, the drift and, where the particles shift, the shift
-        (shift_particles). Forward Euler's shift sits at the drift's midpoint, a Strang
-        splitting of drift and shift (half drift, shift by dt, half drift): placed after the
-        whole drift it lags the advection by dt / 2, which made the vortex's trajectory
-        first order in dt (the change per halving of dt_factor shrank 1.66x; 3.86x at the
-        midpoint, 25 across, 50 steps). Heun's rule integrates the shift to second order
-        itself and follows the whole drift."""
+        (shift_particles) at the drift's midpoint: half drift, shift by dt, half drift, a
+        Strang splitting of drift and shift. Placed after the whole drift, the shift
+        lagged the advection by dt / 2 and the vortex's trajectory was first order in dt
+        (the change per halving of dt_factor shrank 1.66x; 3.86x at the midpoint, 25 across,
+        50 steps); Heun's rule there had shrunk 2.64x over 1500 steps of the walled channel
+        from a random layout, 4.16x at the midpoint."""
         n = self.n_fluid
         shifting = self.shift_diffusivity > 0.0
-        heun = shifting and self.shift_heun
-        if heun:
-            self.start_shift(dt)
-        split = shifting and not heun
         moved = equations.kick_drift(self.pos, self.vel, self.vforce, acc, n, dt,
                                      self.periods, self.nlist.reference,
-                                     0.5 if split else 1.0)
+                                     0.5 if shifting else 1.0)
         if moved >= 0.5 * self.skin:
             self.update_neighbours()
         self.steps_taken += 1
         if shifting:
             self.shift_particles(dt)
-        if split:  # the drift's second half, at the shifted particles' corrected velocity
+            # the drift's second half, at the shifted particles' corrected velocity
             moved = equations.drift(self.pos, self.vel, n, 0.5 * dt, self.periods,
                                     self.nlist.reference)
             if moved >= 0.5 * self.skin:
@@ -352,14 +348,13 @@ class System:
         (grad rho) . dv; the density's mean then follows keep_continuity_mean. Two time
         rules (``shift_integrator``):
 
-        * forward Euler (the default): one shift by dt dv, dv at the positions of the
-          drift's midpoint (drift_and_shift), one shift pass a step;
+        * forward Euler (the default): one shift by dt dv, one shift pass a step;
         * Heun (heun_shift): a second shift pass a step (+38 % a step on the Taylor-Green
-          bench), dv at the step's start and after the whole drift; the same real
-          stability interval.
+          bench); the same real stability interval.
 
-        The figures below were measured with forward Euler after the whole drift, before
-        it moved to the midpoint:
+        Both start at the drift's midpoint (drift_and_shift). The figures below were
+        measured with both after the whole drift (Heun's first stage at the step's start),
+        before they moved to the midpoint:
 
         Measured, Taylor-Green Re 100, t v0/L = 2, L2 / L1 / decay error, forward Euler ->
         Heun at the default step: quintic 50 across 0.158 / 0.119 / 0.196 % -> 0.175 /
@@ -384,16 +379,13 @@ class System:
             self.keep_continuity_mean(dt, self.shift_drho[:n])
         self.calls["shift"] += 1
 
-    def start_shift(self, dt):
-        """Heun's first shift rates, at the positions the step starts from."""
-        self.shift_rates(dt, *self.shift_start)
-
     def heun_shift(self, dt):
-        """Heun's rule for the shift: a move by dt dv_1 (start_shift's rates, at the step's
-        start), the rates dv_2 there, then a move by dt (dv_2 - dv_1) / 2; the velocity and
+        """Heun's rule for the shift: the rates dv_1 here (the drift's midpoint), a move by
+        dt dv_1, the rates dv_2 there, then a move by dt (dv_2 - dv_1) / 2; the velocity and
         a continuity density by the same rule with their rates."""
         n = self.n_fluid
-        _, dv1, du1, drho1 = self.shift_start
+        _, dv1, du1, drho1 = self.shift_first
+        self.shift_rates(dt, *self.shift_first)
         self.shift_by(dt * dv1, dt * du1, dt * drho1[:n])
         self.shift_rates(dt, self.shift_sums, self.shift_velocity, self.shift_du,
                          self.shift_drho)
@@ -515,7 +507,7 @@ class System:
         if self.drho_previous is not None:
             self.drho_previous = self.drho_previous[index]
         if shifting and self.shift_heun:
-            self.shift_start = tuple(np.ascontiguousarray(x[index]) for x in self.shift_start)
+            self.shift_first = tuple(np.ascontiguousarray(x[index]) for x in self.shift_first)
         self.n_fluid = len(index)
         targets = {"correction": self.correction[: self.n_fluid], "tensor": self.tensor,
                    "viscous": self.viscous, "grad_rho": self.grad_rho}

@@ -97,23 +97,26 @@ def test_time_integration_is_second_order_where_particles_move(case, steps):
     assert velocity_change_ratio(case, steps) > 3.4
 
 
-def test_the_vortex_shift_by_heuns_rule_is_second_order_in_dt():
+@pytest.mark.parametrize("across,steps", [(16, 50), (25, 100)])
+def test_the_vortex_shift_by_heuns_rule_stays_second_order_in_dt(across, steps):
     """shift_integrator = heun integrates the shift velocity by Heun's rule, the velocity
-    and density with it (sph.integrator.System.heun_shift): the vortex with every remedy on,
-    the shift included, is second order in dt (4.05 measured; forward Euler at the
-    drift's midpoint 3.86, above)."""
-    assert velocity_change_ratio(dict(VORTEX_RE100, particles_across=25,
-                                      shift_integrator="heun"), 50) > 3.4
+    and density with it (sph.integrator.System.heun_shift), from the drift's midpoint:
+    the vortex with every remedy on stays second order where the stagnation points squeeze
+    its rows and its shift reaches the cap, which forward Euler's does not (measured 3.92
+    and 3.72; forward Euler 2.1 and 1.2; Heun from the step's start 3.35 and 3.64)."""
+    assert velocity_change_ratio(dict(VORTEX_RE100, particles_across=across,
+                                      shift_integrator="heun"), steps) > 3.4
 
 
-def test_a_walled_shifted_flow_with_heuns_shift_starts_second_order_in_dt():
+def test_a_walled_shifted_flow_with_heuns_shift_is_second_order_in_dt():
     """The walled channel at Re 100 from a random layout (continuity density, whose mean
-    follows the kernel sums with the offset of t = 0: System.start_kernel_sum_offset):
-    4.32 measured over 300 steps (2.2 with the offset of the first shift, which depends on
-    the step; forward Euler 2.21 after the whole drift, 2.44 at its midpoint)."""
+    follows the kernel sums with the offset of t = 0: System.start_kernel_sum_offset),
+    Heun's shift from the drift's midpoint: 4.20 measured over 1500 steps (2.64 with
+    Heun's first stage at the step's start; forward Euler 2.44 over 300 steps, its shift
+    at the cap next to the walls)."""
     case = dict(particles_across=16, length_ratio=0, v0=0.1, layout="random",
                 shift_integrator="heun")
-    assert velocity_change_ratio(case, 300) > 3.4
+    assert velocity_change_ratio(case, 1500) > 3.4
 
 
 def test_heuns_shift_takes_a_second_shift_pass_and_leaves_an_unshifted_run_alone():
