@@ -75,6 +75,7 @@ OPEN_LINES = {
 PARTICLE_KIND = ("1", "particle kind: 0 fluid, 1 inlet buffer, 2 outlet buffer, -1 absent "
                  "(the count changes; snapshots are padded)")
 DERIVED_UNITS = {"dx": "m", "h": "m", "support_radius": "m", "segment_length": "m", "dt": "s",
+                 "explicit_dt": "s", "accuracy_dt": "s", "reference_dt": "s",
                  "c0": "m s-1", "divergence_time": "s", "reference_speed": "m s-1",
                  "wall_seconds": "s", "compile_seconds": "s", "relaxation_seconds": "s",
                  "shift_diffusivity": "m2 s-1",
