@@ -683,27 +683,19 @@ def kick_drift(pos, vel, predicted, acc, n_fluid, dt, periods, reference, drift_
     along every periodic axis, and the predicted end-of-step velocity v + dt/2 a for the
     velocity-dependent forces of the next force pass. Returns the largest displacement
     since ``reference`` (the positions at the last neighbour-list build)."""
-    largest = 0.0
     dim = pos.shape[1]
-    span = drift_fraction * dt  # 1.0 * dt is dt to the bit
     for a in range(n_fluid):
-        moved = 0.0
         for c in range(dim):
             half = vel[a, c] + 0.5 * dt * acc[a, c]
             vel[a, c] = half
             predicted[a, c] = half + 0.5 * dt * acc[a, c]
-            x = wrap(pos[a, c] + span * half, periods[c])
-            pos[a, c] = x
-            d = minimum_image(x - reference[a, c], periods[c])
-            moved += d * d
-        largest = max(largest, moved)
-    return math.sqrt(largest)
+    return drift(pos, vel, n_fluid, drift_fraction * dt, periods, reference)  # 1.0 * dt is dt
 
 
 @njit(cache=True)
 def drift(pos, vel, n_fluid, span, periods, reference):
-    """pos += span x vel with the periodic wrap (the drift's second half, after a shift);
-    returns the largest displacement since ``reference``."""
+    """pos += span x vel with the periodic wrap (kick_drift's drift, and the drift's second
+    half after a shift); returns the largest displacement since ``reference``."""
     largest = 0.0
     dim = pos.shape[1]
     for a in range(n_fluid):
