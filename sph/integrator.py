@@ -349,7 +349,7 @@ class System:
         rules (``shift_integrator``):
 
         * forward Euler (the default): one shift by dt dv, one shift pass a step;
-        * Heun (heun_shift): a second shift pass a step (+38 % a step on the Taylor-Green
+        * Heun (heun_shift): a second shift pass a step (+46 % a step on the Taylor-Green
           bench); the same real stability interval.
 
         Both start at the drift's midpoint (drift_and_shift). The figures below were

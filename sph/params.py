@@ -211,7 +211,7 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
        exclusive_minimum=True, nullable=True),
     _P("shift_integrator", "euler", "-", str, "time rule of the shift: euler = one forward-"
        "Euler shift per step at the drift's midpoint (one shift pass), heun = Heun's rule "
-       "(two shift passes, +38 % a step; sph.integrator)",
+       "(two shift passes, +46 % a step on the Taylor-Green bench; sph.integrator)",
        choices=("euler", "heun")),
     _P("density_diffusion", None, "-", float, "delta of the delta-SPH density diffusion (null "
        "= 0.1 with continuity density, 0 with summation)", 0.0, 1.0, nullable=True),

@@ -86,6 +86,7 @@ def _time_step(p: dict, g: dict, kernel: kernels.Kernel) -> tuple:
 
 
 def _explicit_step(p, g, kernel, c0, force, smoothing_c, dt_factor, acoustic_dt_factor):
+    """The explicit stable step (stable_time_step) at the given dt_factors."""
     return stable_time_step(g["h"], c0, g["reference_speed"], force, p["viscosity"],
                             dt_factor, g["wall_layers"], acoustic_dt_factor,
                             g.get("shortest_driving_period"), smoothing_c,

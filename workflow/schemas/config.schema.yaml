@@ -550,15 +550,15 @@ properties:
                 uniqueItems: true
                 items:
                   description: 'time rule of the shift: euler = one forward-Euler shift per step at the
-                    drift''s midpoint (one shift pass), heun = Heun''s rule (two shift passes, +38 % a
-                    step; sph.integrator) [-]'
+                    drift''s midpoint (one shift pass), heun = Heun''s rule (two shift passes, +46 % a
+                    step on the Taylor-Green bench; sph.integrator) [-]'
                   type: string
                   enum:
                   - euler
                   - heun
                 description: 'values to sweep: time rule of the shift: euler = one forward-Euler shift
                   per step at the drift''s midpoint (one shift pass), heun = Heun''s rule (two shift passes,
-                  +38 % a step; sph.integrator) [-]'
+                  +46 % a step on the Taylor-Green bench; sph.integrator) [-]'
               density_diffusion:
                 type: array
                 minItems: 1
@@ -1029,8 +1029,8 @@ properties:
                 maximum: 1000.0
               shift_integrator:
                 description: 'time rule of the shift: euler = one forward-Euler shift per step at the
-                  drift''s midpoint (one shift pass), heun = Heun''s rule (two shift passes, +38 % a step;
-                  sph.integrator) [-]'
+                  drift''s midpoint (one shift pass), heun = Heun''s rule (two shift passes, +46 % a step
+                  on the Taylor-Green bench; sph.integrator) [-]'
                 type: string
                 enum:
                 - euler
