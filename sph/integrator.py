@@ -264,6 +264,8 @@ class System:
         if self.n_total > self.n_fluid:
             equations.extrapolate_walls(particles, pairs, walls, smoothing, eos, self.force)
             self.calls["extrapolate_walls"] += 1
+        if self.open_ends is not None:
+            line_slope = self.open_ends.subtract_line(self)
         lagged = self.lagged
         rates = equations.Rates(
             self.acc, lagged["correction"].latest if "correction" in lagged else self.moment,
@@ -277,6 +279,8 @@ class System:
             viscous_prev=self.viscous if self.smoothing_c > 0.0 else None,
             grad_rho_prev=self.grad_rho if self.antuono else None,
             wall_acceleration=self.wall_acceleration)
+        if self.open_ends is not None:
+            self.open_ends.add_line_gradient(self, line_slope)
         self.calls["accelerations"] += 1
         if not self.summation:
             self.calls["continuity_rate"] += 1  # fused into the acceleration pass

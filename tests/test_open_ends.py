@@ -262,6 +262,43 @@ def test_open_pipe_flow_rate_at_coarse_resolution():
     assert np.abs(ds.mass_balance_error.values).max() < 1e-13
 
 
+def test_the_pair_sums_see_the_pressure_s_deviation_from_its_line():
+    """The pressure gradient's pair sums see p - (a + g x), the least-squares line of the
+    fluid's pressure along the duct taken off, and the line's gradient is added exactly:
+    at the start from the linear pressure, the pair sums see the background pressure alone,
+    and the fluid at rest away from walls and planes accelerates at dp / (rho L)."""
+    info = solver.plan(channel())
+    system, scene = solver.build_system(info)
+    system.update_neighbours()
+    scene.open_ends.start(system)
+    system.compute_forces()
+    n, dp, length = system.n_fluid, scene.sizes["pressure_drop_applied"], scene.sizes["segment_length"]
+    x, y = system.pos[:n, 0], system.pos[:n, 1]
+    np.testing.assert_allclose(system.p[:n], dp * (1 - x / length),  # buffers: the line on
+                               rtol=0, atol=1e-9 * dp)
+    seen = system.p_over_rho2 * system.rho**2 / system.pressure_gradient_scale
+    np.testing.assert_allclose(seen[:n], system.p_background, rtol=0, atol=1e-6 * dp)
+    support = scene.sizes["support_radius"]
+    interior = ((x > support) & (x < length - support) & (np.abs(y) < D / 2 - support))
+    np.testing.assert_allclose(system.acc[:n][interior, 0],
+                               dp / (length * system.rho[:n][interior]), rtol=1e-3)
+
+
+def test_the_open_pipe_starts_up_like_the_periodic_pipe():
+    """From rest, 10 across, at t = 0.02 s (nu t / D^2 = 0.02): the open pipe's error_l2
+    within twice the periodic pipe's at the same resolution and time. The pressure level
+    used to enter the pair sums as a background pressure of up to dp, and the clipped
+    lattice next to the wall turned it into radial forces proportional to the local
+    pressure: 5.1 % against the periodic pipe's 0.82 % (1.2 % with the line taken off)."""
+    common = dict(particles_across=10, t_end=0.02, output_interval=0.02, v0=1e-3)
+    open_pipe = solver.run(dict(common, scene="open_pipe", inlet="pressure", length_ratio=5.0))
+    periodic = solver.run(dict(common, scene="pipe", length_ratio=0))
+    assert open_pipe.attrs["status"] == periodic.attrs["status"] == "completed"
+    assert open_pipe.attrs["pressure_gradient_force"] == pytest.approx(
+        periodic.attrs["body_force"], rel=1e-9)  # the same driving
+    assert open_pipe.error_l2.values[-1] < 2 * periodic.error_l2.values[-1]
+
+
 def test_export_writes_each_snapshot_s_own_particles(pressure_driven, tmp_path):
     """ParaView gets, per snapshot, the particles present then (the count changes; the
     file pads), with their kind."""
