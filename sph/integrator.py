@@ -122,7 +122,6 @@ class System:
     # open ends (sph.open_ends.OpenEnds; None = none): the buffers' pressure after each
     # density pass, their state held in a shift; the fluid count then changes
     open_ends: object | None = None
-    pressure_gradient_scale: float = 1.0  # 1 / M of the pressure gradient (sph.scheme)
     time: float = 0.0  # simulated time of the state, s
     nlist: neighbours.NeighbourList | None = None
     rebuilds: int = 0
@@ -242,7 +241,7 @@ class System:
 
     def eos(self) -> equations.EquationOfState:
         return equations.EquationOfState(self.rho0, self.c0, self.gamma, self.tait,
-                                         self.p_background, self.pressure_gradient_scale)
+                                         self.p_background)
 
     def model(self) -> equations.Model:
         return equations.Model(self.nu, self.eta2, self.force, self.alpha, self.c0,

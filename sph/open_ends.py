@@ -159,7 +159,7 @@ class OpenEnds:
         spread = np.mean((x - mean_x) ** 2)
         slope = float(np.mean((x - mean_x) * (pressure - mean_p)) / spread) if spread > 0 else 0.0
         line = mean_p + slope * (system.pos[:, 0] - mean_x)
-        system.p_over_rho2 -= line * system.inv_rho * system.inv_rho * system.pressure_gradient_scale
+        system.p_over_rho2 -= line * system.inv_rho * system.inv_rho
         return slope
 
     @staticmethod

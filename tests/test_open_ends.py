@@ -70,7 +70,9 @@ def test_hagen_poiseuille_flow_rate_and_start_up(pressure_driven):
     """Q = 2 d^3 dp / (3 mu L) within 1 % (the issue's target; measured 0.65 % at 10 across)
     and the start-up series with F = dp / (rho L) within 1 % over the fluid away from the
     planes: with the wall model blind to the pressure gradient the flow rate ran 10 % high in
-    the pipe, and without the first-moment renormalisation the profile 1.7 % low here."""
+    the pipe, and before the ends took the pressure's line out of the pair sums (and the
+    gradient's first-moment renormalisation with it) the profile was 1.7 % low here without
+    that renormalisation."""
     ds = pressure_driven
     d, dp, length = D / 2, ds.attrs["pressure_drop_applied"], ds.attrs["segment_length"]
     expected = 2 * d**3 * dp / (3 * 1000.0 * NU * length)
@@ -276,7 +278,7 @@ def test_the_pair_sums_see_the_pressure_s_deviation_from_its_line():
     x, y = system.pos[:n, 0], system.pos[:n, 1]
     np.testing.assert_allclose(system.p[:n], dp * (1 - x / length),  # buffers: the line on
                                rtol=0, atol=1e-9 * dp)
-    seen = system.p_over_rho2 * system.rho**2 / system.pressure_gradient_scale
+    seen = system.p_over_rho2 * system.rho**2
     np.testing.assert_allclose(seen[:n], system.p_background, rtol=0, atol=1e-6 * dp)
     support = scene.sizes["support_radius"]
     interior = ((x > support) & (x < length - support) & (np.abs(y) < D / 2 - support))
