@@ -170,8 +170,11 @@ Pairs = namedtuple("Pairs", "offsets neighbours")
 #: surface, the surface's velocity, its curvature (1/m, 0 = flat) and the axis along which
 #: a curved wall is flat; ``model`` is MIRROR, LINEAR or QUADRATIC (see wall_difference)
 Walls = namedtuple("Walls", "normal distance velocity curvature axis model")
-#: Tait or linear equation of state; the pressure gradient sees p + p_background
-EquationOfState = namedtuple("EquationOfState", "rho0 c0 gamma tait p_background")
+#: Tait or linear equation of state; the pressure gradient sees (p + p_background) x
+#: gradient_scale (1, or the lattice's first-moment renormalisation in a pressure-driven flow,
+#: sph.scheme)
+EquationOfState = namedtuple("EquationOfState",
+                             "rho0 c0 gamma tait p_background gradient_scale")
 #: constants of the momentum and continuity terms: viscosity nu and its regularisation
 #: eta^2 (m^2), the body force per axis, Monaghan's alpha (with c0), the density
 #: diffusion's 2 delta h c0 and the smoothing correction's c (m^2; 0 = off)
@@ -188,7 +191,7 @@ def state(a, rho, p, inv_rho, p_over_rho2, eos):
     the pressure gradient sees p + p_background (see accelerations)."""
     p[a] = pressure_from_density(rho[a], eos.rho0, eos.c0, eos.gamma, eos.tait)
     inv_rho[a] = 1.0 / rho[a]
-    p_over_rho2[a] = (p[a] + eos.p_background) * inv_rho[a] * inv_rho[a]
+    p_over_rho2[a] = (p[a] + eos.p_background) * inv_rho[a] * inv_rho[a] * eos.gradient_scale
 
 
 @njit(parallel=True, cache=True, fastmath=PAIR_MATH)
@@ -295,7 +298,8 @@ def extrapolate_walls(particles, pairs, walls, smoothing, eos, force):
                 vel[w, c] = surface[s, c]
         rho[w] = density_from_pressure(p[w], eos.rho0, eos.c0, eos.gamma, eos.tait)
         inv_rho[w] = 1.0 / rho[w]
-        p_over_rho2[w] = (p[w] + eos.p_background) * inv_rho[w] * inv_rho[w]
+        p_over_rho2[w] = ((p[w] + eos.p_background) * inv_rho[w] * inv_rho[w]
+                          * eos.gradient_scale)
 
 
 MIRROR, LINEAR, QUADRATIC = 0, 1, 2  # wall velocity models, see wall_difference

@@ -122,6 +122,7 @@ class System:
     # open ends (sph.open_ends.OpenEnds; None = none): the buffers' pressure after each
     # density pass, their state held in a shift; the fluid count then changes
     open_ends: object | None = None
+    pressure_gradient_scale: float = 1.0  # 1 / M of the pressure gradient (sph.scheme)
     time: float = 0.0  # simulated time of the state, s
     nlist: neighbours.NeighbourList | None = None
     rebuilds: int = 0
@@ -241,7 +242,7 @@ class System:
 
     def eos(self) -> equations.EquationOfState:
         return equations.EquationOfState(self.rho0, self.c0, self.gamma, self.tait,
-                                         self.p_background)
+                                         self.p_background, self.pressure_gradient_scale)
 
     def model(self) -> equations.Model:
         return equations.Model(self.nu, self.eta2, self.force, self.alpha, self.c0,
@@ -263,8 +264,6 @@ class System:
         if self.n_total > self.n_fluid:
             equations.extrapolate_walls(particles, pairs, walls, smoothing, eos, self.force)
             self.calls["extrapolate_walls"] += 1
-        if self.open_ends is not None:
-            line_slope = self.open_ends.subtract_line(self)
         lagged = self.lagged
         rates = equations.Rates(
             self.acc, lagged["correction"].latest if "correction" in lagged else self.moment,
@@ -278,8 +277,6 @@ class System:
             viscous_prev=self.viscous if self.smoothing_c > 0.0 else None,
             grad_rho_prev=self.grad_rho if self.antuono else None,
             wall_acceleration=self.wall_acceleration)
-        if self.open_ends is not None:
-            self.open_ends.add_line_gradient(self, line_slope)
         self.calls["accelerations"] += 1
         if not self.summation:
             self.calls["continuity_rate"] += 1  # fused into the acceleration pass

@@ -146,6 +146,20 @@ class Kernel:
         """dW/dr in 1 / m^(dim+1)."""
         return self.sigma[dim] / h ** (dim + 1) * self.dw(np.asarray(r) / h)
 
+    def lattice_gradient_moment(self, h_over_dx: float, dim: int) -> float:
+        """M = -sum_b V_b x_ab dW_ab/dx over the square (cubic) lattice, V_b = 1 / sum_b W_ab
+        (the volume of lattice masses, sph.scenes.layout.lattice_mass): the SPH gradient of
+        a linear field there is M times the exact one (0.987 for quintic at h = 0.8 dx in
+        2D, 0.947 for Wendland at 1.2 dx)."""
+        reach = math.ceil(self.support * h_over_dx)
+        offsets = np.arange(-reach, reach + 1, dtype=float)
+        grids = np.meshgrid(*([offsets] * dim), indexing="ij")
+        r = np.sqrt(sum(g * g for g in grids))
+        x = grids[0]
+        slope = self.gradient_magnitude(r, h_over_dx, dim) * np.divide(
+            x, r, out=np.zeros_like(r), where=r > 0)
+        return float(-(x * slope).sum() / self.value(r, h_over_dx, dim).sum())
+
 
 def _vectorised(fn, code, q):
     q = np.asarray(q, dtype=np.float64)

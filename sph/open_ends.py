@@ -22,10 +22,8 @@ ends prescribe replaces their state:
 The depth must hold the kernel support twice over: the fluid next to a plane sees buffer
 particles up to one support radius deep, and their own density and pressure need a full
 support behind them. The core loops know none of this: the system calls ``impose_pressure``
-after each density pass, ``subtract_line`` and ``add_line_gradient`` around each pair pass
-of the accelerations (the pair sums see the pressure's deviation from its line along the
-duct, the line's gradient is exact), ``hold_shift`` before a particle shift, and the solver
-calls ``exchange`` after each step (sph.solver). The fluid count changes, so the system's arrays
+after each density pass, ``hold_shift`` before a particle shift, and the solver calls
+``exchange`` after each step (sph.solver). The fluid count changes, so the system's arrays
 are renumbered (System.renumber_fluid) whenever a particle is created or removed; the count
 may not exceed ``capacity`` (sph.budget counts the memory at capacity): a run that would is
 stopped as diverged, naming the count, since inflow outrunning outflow is not a steady pipe.
@@ -142,31 +140,6 @@ class OpenEnds:
             if len(mask) == n:
                 system.rho[:n][mask] = rho
         equations.equation_of_state(system.particles(), system.eos())
-
-    def subtract_line(self, system) -> float:
-        """The pressure gradient's pair sums see p - (a + g x), the pressure's deviation from
-        its least-squares line along the duct over the fluid (buffers included); returns g,
-        whose exact gradient add_line_gradient adds. The pair sum of a uniform pressure p0
-        is p0 times the particle configuration's zero-order error, which is not 0 next to a
-        wall, a plane or a lattice clipped to a circle; a periodic duct's gauge pressure
-        is near 0, while the open duct's runs from the inlet's to 0, a background pressure
-        of up to dp (80x the default one of a pipe at Re 1). Measured, 10 across: the
-        periodic pipe with a background pressure of dp / 2 starts up 8.2 % off at its first
-        output (1.8 % with the default), and the open pipe was 8.0 % off."""
-        n = system.n_fluid
-        x, pressure = system.pos[:n, 0], system.p[:n]
-        mean_x, mean_p = x.mean(), pressure.mean()
-        spread = np.mean((x - mean_x) ** 2)
-        slope = float(np.mean((x - mean_x) * (pressure - mean_p)) / spread) if spread > 0 else 0.0
-        line = mean_p + slope * (system.pos[:, 0] - mean_x)
-        system.p_over_rho2 -= line * system.inv_rho * system.inv_rho
-        return slope
-
-    @staticmethod
-    def add_line_gradient(system, slope: float) -> None:
-        """-g / rho of the line subtract_line took from the pair sums, on the fluid."""
-        n = system.n_fluid
-        system.acc[:n, 0] -= slope * system.inv_rho[:n]
 
     def _wall_gradient(self, system) -> None:
         """The walls' momentum balance sees the pressure gradient: nu lap u = a_w - F + grad

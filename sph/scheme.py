@@ -39,14 +39,12 @@ of the same case run to t2.
   unchanged (L_h^2 of a parabola is 0). Its price: 1.6-1.8x the explicit steps where the
   viscous limit binds, +15-30 % rkl2 stages, and a coarser wall stress at 10 across in the
   oscillating channel (delta = 1.8 dx: -0.035 -> -1.09 %; at 20 across 0.25 -> 0.02 %);
-* a flow driven by a pressure difference (an open duct) has no rule here: its ends take
-  the pressure's line along the duct out of the pressure gradient's pair sums and add the
-  line's gradient exactly (sph.open_ends.OpenEnds.subtract_line), so the pair sums see
-  what they see in a periodic flow, a gauge pressure near 0. That replaced a scalar
-  renormalisation of the gradient by the lattice's first moment (Bonet & Lok 1999), which
-  the exact line makes moot (measured, open channel 10 across, pressure-driven: error_l2
-  0.650 % with it, 0.652 % without; plug inflow at Re 10: development length -6.0 / -6.1 %
-  of Durst et al.'s).
+* a flow driven by a pressure difference (the scene declares its ``pressure_scale``: an
+  open duct) gets the pressure gradient renormalised by the lattice's first moment, 1 / M
+  (sph.kernels.Kernel.lattice_gradient_moment; a scalar Bonet & Lok 1999 correction): the
+  SPH gradient of its linear pressure is M times the exact one, and M != 1 is an error
+  that does not fall with resolution (quintic at h = 0.8 dx, 2D: 1.3 % of the flow rate);
+  a body-force-driven flow has no such gradient.
 """
 from __future__ import annotations
 
@@ -132,6 +130,9 @@ def resolve(p: dict, g: dict, kernel: kernels.Kernel, dt: float) -> dict:
                 relaxation_on=chosen("relaxation", start_disordered),
                 smoothing_correction_on=smoothing_correction(p),
                 background_pressure_pa=factor * p["density"] * g["reference_speed"] ** 2,
+                pressure_gradient_scale=(
+                    1.0 / kernel.lattice_gradient_moment(g["h"] / g["dx"], g["dim"])
+                    if g.get("pressure_scale", 0.0) > 0 else 1.0),
                 background_pressure_factor=factor, tensor_correction_on=tensor,
                 particles_disordered=disorder)
 

@@ -227,6 +227,7 @@ def build_system(info: dict) -> tuple[System, scenes.Scene]:
         skin=info["neighbour_skin"] * scene.sizes["dx"], corrected=p["laplacian_correction"],
         tensor_corrected=info["tensor_correction_on"],
         p_background=info["background_pressure_pa"],
+        pressure_gradient_scale=info["pressure_gradient_scale"],
         shift_diffusivity=info["shift_diffusivity"],
         shift_heun=p["shift_integrator"] == "heun",
         shift_reference_step=info["reference_dt"],
@@ -412,6 +413,7 @@ def run(params: dict, progress: Progress | None = None) -> "xarray.Dataset":  # 
         shift_diffusivity=info["shift_diffusivity"],
         particles_disordered=info["particles_disordered"],
         background_pressure_applied=info["background_pressure_pa"],
+        pressure_gradient_scale=info["pressure_gradient_scale"],
         laplacian_correction_applied=("tensor" if info["tensor_correction_on"] else "trace")
         if p["laplacian_correction"] else "none",
         smoothing_correction=system.smoothing_c,

@@ -718,10 +718,7 @@ class SplitSystem(System):
             equations.extrapolate_walls(particles, self.pairs(), self.walls(), self.smoothing(),
                                         eos, self.force)
             self.calls["extrapolate_walls"] += 1
-        line_slope = self.open_ends.subtract_line(self) if self.open_ends is not None else None
         self._pressure_pass(assemble=True)
-        if line_slope is not None:
-            self.open_ends.add_line_gradient(self, line_slope)
 
     def acceleration(self) -> np.ndarray:
         """The whole acceleration V(v) of the current state (``acc`` holds A's alone)."""

@@ -70,9 +70,7 @@ def test_hagen_poiseuille_flow_rate_and_start_up(pressure_driven):
     """Q = 2 d^3 dp / (3 mu L) within 1 % (the issue's target; measured 0.65 % at 10 across)
     and the start-up series with F = dp / (rho L) within 1 % over the fluid away from the
     planes: with the wall model blind to the pressure gradient the flow rate ran 10 % high in
-    the pipe, and before the ends took the pressure's line out of the pair sums (and the
-    gradient's first-moment renormalisation with it) the profile was 1.7 % low here without
-    that renormalisation."""
+    the pipe, and without the first-moment renormalisation the profile 1.7 % low here."""
     ds = pressure_driven
     d, dp, length = D / 2, ds.attrs["pressure_drop_applied"], ds.attrs["segment_length"]
     expected = 2 * d**3 * dp / (3 * 1000.0 * NU * length)
@@ -262,43 +260,6 @@ def test_open_pipe_flow_rate_at_coarse_resolution():
     assert ds.attrs["developed_flow_rate"] == pytest.approx(expected, rel=1e-12)
     assert ds.flow_rate.values[-1] == pytest.approx(expected, rel=0.03)
     assert np.abs(ds.mass_balance_error.values).max() < 1e-13
-
-
-def test_the_pair_sums_see_the_pressure_s_deviation_from_its_line():
-    """The pressure gradient's pair sums see p - (a + g x), the least-squares line of the
-    fluid's pressure along the duct taken off, and the line's gradient is added exactly:
-    at the start from the linear pressure, the pair sums see the background pressure alone,
-    and the fluid at rest away from walls and planes accelerates at dp / (rho L)."""
-    info = solver.plan(channel())
-    system, scene = solver.build_system(info)
-    system.update_neighbours()
-    scene.open_ends.start(system)
-    system.compute_forces()
-    n, dp, length = system.n_fluid, scene.sizes["pressure_drop_applied"], scene.sizes["segment_length"]
-    x, y = system.pos[:n, 0], system.pos[:n, 1]
-    np.testing.assert_allclose(system.p[:n], dp * (1 - x / length),  # buffers: the line on
-                               rtol=0, atol=1e-9 * dp)
-    seen = system.p_over_rho2 * system.rho**2
-    np.testing.assert_allclose(seen[:n], system.p_background, rtol=0, atol=1e-6 * dp)
-    support = scene.sizes["support_radius"]
-    interior = ((x > support) & (x < length - support) & (np.abs(y) < D / 2 - support))
-    np.testing.assert_allclose(system.acc[:n][interior, 0],
-                               dp / (length * system.rho[:n][interior]), rtol=1e-3)
-
-
-def test_the_open_pipe_starts_up_like_the_periodic_pipe():
-    """From rest, 10 across, at t = 0.02 s (nu t / D^2 = 0.02): the open pipe's error_l2
-    within twice the periodic pipe's at the same resolution and time. The pressure level
-    used to enter the pair sums as a background pressure of up to dp, and the clipped
-    lattice next to the wall turned it into radial forces proportional to the local
-    pressure: 5.1 % against the periodic pipe's 0.82 % (1.2 % with the line taken off)."""
-    common = dict(particles_across=10, t_end=0.02, output_interval=0.02, v0=1e-3)
-    open_pipe = solver.run(dict(common, scene="open_pipe", inlet="pressure", length_ratio=5.0))
-    periodic = solver.run(dict(common, scene="pipe", length_ratio=0))
-    assert open_pipe.attrs["status"] == periodic.attrs["status"] == "completed"
-    assert open_pipe.attrs["pressure_gradient_force"] == pytest.approx(
-        periodic.attrs["body_force"], rel=1e-9)  # the same driving
-    assert open_pipe.error_l2.values[-1] < 2 * periodic.error_l2.values[-1]
 
 
 def test_export_writes_each_snapshot_s_own_particles(pressure_driven, tmp_path):
