@@ -262,6 +262,18 @@ def test_open_pipe_flow_rate_at_coarse_resolution():
     assert np.abs(ds.mass_balance_error.values).max() < 1e-13
 
 
+def test_the_pressure_driven_channel_keeps_its_lattice():
+    """Sliding rows past open ends keep their spacing: 10 across at Re 1, to t = 4 s (0.8
+    flow-through times; the health study's run keeps 0.998 dx over 50 s). The pressure's
+    level in the pair sums acts as a background pressure; taken out (the pair sums seeing
+    only the deviation from its line along the duct, 1f894c1) the closest pair fell to
+    0.90 dx by 2.5 s and the run diverged at 3.1 s, while the periodic channel at the same
+    sound speed keeps 1.0 dx: the ends seed what the level holds down."""
+    ds = solver.run(channel(t_end=4.0, output_interval=0.5))
+    assert ds.attrs["status"] == "completed"
+    assert ds.closest_pair_spacing.values.min() > 0.95
+
+
 def test_export_writes_each_snapshot_s_own_particles(pressure_driven, tmp_path):
     """ParaView gets, per snapshot, the particles present then (the count changes; the
     file pads), with their kind."""
